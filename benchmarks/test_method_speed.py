@@ -1,0 +1,112 @@
+"""Method benchmarks: MMD, one AE step, epoch throughput against a plain PyTorch loop.
+
+Run: ``.venv/bin/pytest benchmarks/test_method_speed.py --benchmark-enable``. The throughput
+test prints windows/s of dadyn's loop and of a plain ``Dataset``/``DataLoader`` loop over the
+same model and losses, measured side by side, and asserts nothing about their ratio (numbers
+are reported, not enforced by a timed test).
+"""
+
+from __future__ import annotations
+
+import time
+
+import torch
+from torch.nn import functional as F
+from torch.utils.data import DataLoader, Dataset
+
+from dadyn.models.autoencoder import Autoencoder
+from dadyn.models.cnn import CnnConfig, CnnEncoder
+from dadyn.models.mmd import MmdAligner
+from dadyn.train import TrainConfig, train_autoencoder
+
+
+def _model(data) -> Autoencoder:
+    torch.manual_seed(0)
+    enc = CnnEncoder(CnnConfig(), n_features=data.n_features, window=data.window.length)
+    return Autoencoder(
+        enc,
+        n_domains=2,
+        window=data.window.length,
+        n_features=data.n_features,
+        action_dim=data.action_dim,
+    )
+
+
+def test_mmd_forward_backward(benchmark) -> None:
+    g = torch.Generator().manual_seed(0)
+    x = torch.randn(128, 16, generator=g, requires_grad=True)
+    y = torch.randn(128, 16, generator=g) + 0.5
+    aligner = MmdAligner()
+
+    def step() -> None:
+        x.grad = None
+        aligner(x, y).backward()
+
+    benchmark(step)
+
+
+def test_ae_training_step(benchmark, bench_data) -> None:
+    model = _model(bench_data)
+    src, tgt = bench_data.source.splits["train"], bench_data.target.splits["train"]
+    cfg = TrainConfig(epochs=1)
+    sub_s, sub_t = src.subset(torch.arange(128)), tgt.subset(torch.arange(128))
+    benchmark(lambda: train_autoencoder(model, MmdAligner(), sub_s, sub_t, cfg, seed=0))
+
+
+class _PlainWindows(Dataset):
+    """What a plain PyTorch user writes: one window per __getitem__, default collate."""
+
+    def __init__(self, ws) -> None:
+        self.ws = ws
+
+    def __len__(self) -> int:
+        return len(self.ws)
+
+    def __getitem__(self, i: int):
+        idx = torch.tensor([i])
+        return self.ws.x(idx)[0], self.ws.x_next(idx)[0], self.ws.action(idx)[0]
+
+
+def plain_epoch(model: Autoencoder, aligner: MmdAligner, src, tgt, batch_size: int) -> int:
+    """One epoch of the same losses with two DataLoaders; returns the windows seen."""
+    opt = torch.optim.Adam(model.parameters(), lr=1e-3)
+    gen = torch.Generator().manual_seed(0)
+    ls = DataLoader(_PlainWindows(src), batch_size=batch_size // 2, shuffle=True, generator=gen)
+    lt = DataLoader(_PlainWindows(tgt), batch_size=batch_size // 2, shuffle=True, generator=gen)
+    seen = 0
+    for (xs, ns, a_s), (xt, nt, a_t) in zip(ls, lt, strict=False):
+        x, xn, a = torch.cat([xs, xt]), torch.cat([ns, nt]), torch.cat([a_s, a_t])
+        z = model.encoder(x)
+        k = len(xs)
+        recon = 0.5 * (
+            F.mse_loss(model.decoders[0](z[:k]), x[:k])
+            + F.mse_loss(model.decoders[1](z[k:]), x[k:])
+        )
+        dyn = F.mse_loss(model.dynamics(z, a), model.encoder(xn).detach())
+        loss = recon + 0.5 * dyn + 0.5 * aligner(z[:k], z[k:])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        seen += len(x)
+    return seen
+
+
+def test_epoch_throughput_against_plain_loop(bench_data, capsys) -> None:
+    src, tgt = bench_data.source.splits["train"], bench_data.target.splits["train"]
+    n = min(len(src), len(tgt))
+    src, tgt = src.subset(torch.arange(n)), tgt.subset(torch.arange(n))
+    cfg = TrainConfig(epochs=1)
+    model = _model(bench_data)
+    t0 = time.perf_counter()
+    train_autoencoder(model, MmdAligner(), src, tgt, cfg, seed=0)
+    ours = 2 * n / (time.perf_counter() - t0)
+    model = _model(bench_data)
+    t0 = time.perf_counter()
+    seen = plain_epoch(model, MmdAligner(), src, tgt, cfg.batch_size)
+    plain = seen / (time.perf_counter() - t0)
+    with capsys.disabled():
+        print(
+            f"\nAE epoch throughput: dadyn {ours:,.0f} windows/s, plain DataLoader loop "
+            f"{plain:,.0f} windows/s, ratio {ours / plain:.1f}x ({2 * n} windows)"
+        )
+    assert ours > 0 and plain > 0

@@ -1,0 +1,5 @@
+"""``python -m dadyn``: the command line."""
+
+from dadyn.cli import main
+
+main()

@@ -1,0 +1,85 @@
+"""Canonical recordings: schema, validation, reading and writing, labels from poses.
+
+The names below are imported on first use, so that importing one submodule (e.g.
+``dadyn.data.recording``) does not pull in scipy or pyarrow.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from dadyn.data.io import read_recording, read_recording_folder, read_sidecar, write_recording
+    from dadyn.data.labels import labels_from_pose_table, labels_from_poses
+    from dadyn.data.recording import Recording, RecordingMeta
+    from dadyn.data.schema import (
+        DIAGNOSTIC_COLUMNS,
+        FIN_FREQ_COLUMN,
+        LABEL_COLUMNS,
+        POSE_COLUMNS,
+        SENSOR_COLUMNS,
+        column_unit,
+        count_fins,
+        fin_columns,
+    )
+    from dadyn.data.validate import Problem, RecordingError, validate_recording, validate_table
+
+_EXPORTS: dict[str, str] = {
+    "read_recording": "dadyn.data.io",
+    "read_recording_folder": "dadyn.data.io",
+    "read_sidecar": "dadyn.data.io",
+    "write_recording": "dadyn.data.io",
+    "labels_from_pose_table": "dadyn.data.labels",
+    "labels_from_poses": "dadyn.data.labels",
+    "Recording": "dadyn.data.recording",
+    "RecordingMeta": "dadyn.data.recording",
+    "DIAGNOSTIC_COLUMNS": "dadyn.data.schema",
+    "FIN_FREQ_COLUMN": "dadyn.data.schema",
+    "LABEL_COLUMNS": "dadyn.data.schema",
+    "POSE_COLUMNS": "dadyn.data.schema",
+    "SENSOR_COLUMNS": "dadyn.data.schema",
+    "column_unit": "dadyn.data.schema",
+    "count_fins": "dadyn.data.schema",
+    "fin_columns": "dadyn.data.schema",
+    "Problem": "dadyn.data.validate",
+    "RecordingError": "dadyn.data.validate",
+    "validate_recording": "dadyn.data.validate",
+    "validate_table": "dadyn.data.validate",
+}
+
+__all__ = [
+    "DIAGNOSTIC_COLUMNS",
+    "FIN_FREQ_COLUMN",
+    "LABEL_COLUMNS",
+    "POSE_COLUMNS",
+    "SENSOR_COLUMNS",
+    "Problem",
+    "Recording",
+    "RecordingError",
+    "RecordingMeta",
+    "column_unit",
+    "count_fins",
+    "fin_columns",
+    "labels_from_pose_table",
+    "labels_from_poses",
+    "read_recording",
+    "read_recording_folder",
+    "read_sidecar",
+    "validate_recording",
+    "validate_table",
+    "write_recording",
+]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dadyn.data' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

@@ -1,0 +1,341 @@
+"""Reading and writing canonical recordings: a CSV or Parquet table plus its JSON sidecar.
+
+A recording ``<dir>/<stem>.csv`` (or ``.parquet``) has its metadata in ``<dir>/<stem>.json``
+(:class:`~dadyn.data.recording.RecordingMeta`). Writes are atomic and refuse to overwrite
+without ``force``; reads wrap every failure in a :class:`~dadyn.data.validate.RecordingError`
+naming the file.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import pandas as pd
+import pyarrow as pa
+from pydantic import ValidationError
+
+from dadyn.atomic import atomic_path, exists_error
+from dadyn.data.recording import Recording, RecordingMeta
+from dadyn.data.validate import Problem, RecordingError, validate_recording
+
+if TYPE_CHECKING:
+    from dadyn.robot import RobotDescriptor
+
+__all__ = [
+    "TABLE_SUFFIXES",
+    "read_recording",
+    "read_recording_folder",
+    "read_sidecar",
+    "sidecar_path",
+    "write_recording",
+]
+
+TABLE_SUFFIXES: tuple[str, ...] = (".csv", ".parquet")
+_READ_ERRORS = (OSError, ValueError, pa.ArrowException)
+_EXACT_CSV: dict[str, str] = (
+    {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
+)
+"""``read_csv`` options that parse every float64 exactly (pandas 3 does by default)."""
+
+
+def sidecar_path(path: Path | str) -> Path:
+    """The sidecar ``<stem>.json`` beside a recording table."""
+    return Path(path).with_suffix(".json")
+
+
+def _table_format(path: Path) -> str:
+    suffix = path.suffix.lower()
+    if suffix not in TABLE_SUFFIXES:
+        raise RecordingError(
+            Problem(
+                str(path),
+                None,
+                None,
+                f"unsupported table format {path.suffix!r} (expected .csv or .parquet)",
+            )
+        )
+    return suffix[1:]
+
+
+def _describe(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    first = text[0] if text else ""
+    return f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+
+
+def _json_kind(value: object) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int | float):
+        return "a number"
+    if isinstance(value, str):
+        return "a string"
+    return "an array"
+
+
+def _short_repr(value: object, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def read_sidecar(path: Path | str) -> RecordingMeta:
+    """Read and validate a sidecar JSON file.
+
+    Raises
+    ------
+    RecordingError
+        The file is missing, not JSON, or not a valid :class:`RecordingMeta`; one problem per
+        invalid field, e.g. ``"runs/a.json: field 'sample_rate': Input should be greater than
+        0 (got -1)"``.
+    """
+    path = Path(path)
+    source = str(path)
+    if not path.is_file():
+        raise RecordingError(
+            Problem(source, None, None, "sidecar is missing (every table needs <stem>.json)")
+        )
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise RecordingError(
+            Problem(source, None, None, f"cannot read the sidecar: {_describe(exc)}")
+        ) from exc
+    if not isinstance(data, dict):
+        raise RecordingError(
+            Problem(source, None, None, f"sidecar must be a JSON object, got {_json_kind(data)}")
+        )
+    try:
+        return RecordingMeta.model_validate(data)
+    except ValidationError as exc:
+        problems = []
+        for error in exc.errors(include_url=False):
+            field = ".".join(str(part) for part in error["loc"]) or "<root>"
+            got = "" if error["type"] == "missing" else f" (got {_short_repr(error['input'])})"
+            problems.append(Problem(source, None, None, f"field {field!r}: {error['msg']}{got}"))
+        raise RecordingError(problems) from exc
+
+
+def _read_table(path: Path) -> pd.DataFrame:
+    kind = _table_format(path)
+    if not path.is_file():
+        raise RecordingError(Problem(str(path), None, None, "file not found"))
+    try:
+        if kind == "csv":
+            return pd.read_csv(path, **_EXACT_CSV)
+        return pd.read_parquet(path, engine="pyarrow")
+    except _READ_ERRORS as exc:
+        raise RecordingError(
+            Problem(str(path), None, None, f"cannot read the {kind} table: {_describe(exc)}")
+        ) from exc
+
+
+def read_recording(
+    path: Path | str,
+    *,
+    descriptor: RobotDescriptor | None = None,
+    validate: bool = True,
+) -> Recording:
+    """Read a recording table and its sidecar.
+
+    Parameters
+    ----------
+    path
+        The ``.csv`` or ``.parquet`` table; its sidecar is ``<stem>.json`` beside it.
+    descriptor
+        The robot that made it: with ``validate``, the fin count and sample rate are checked
+        against it.
+    validate
+        Check the table (:func:`~dadyn.data.validate.validate_recording`).
+
+    Returns
+    -------
+    Recording
+        The table as read (columns in file order, a fresh ``RangeIndex``) and its metadata.
+
+    Raises
+    ------
+    RecordingError
+        The table or sidecar is missing, unreadable (corrupt, truncated: the cause is chained)
+        or invalid; every problem is listed.
+    """
+    path = Path(path)
+    _table_format(path)
+    sidecar = sidecar_path(path)
+    errors: list[RecordingError] = []
+    try:
+        table = _read_table(path)
+    except RecordingError as exc:
+        errors.append(exc)
+    try:
+        meta = read_sidecar(sidecar)
+    except RecordingError as exc:
+        errors.append(exc)
+    if len(errors) == 1:
+        raise errors[0]
+    if errors:
+        causes = [e.__cause__ for e in errors if e.__cause__ is not None]
+        raise RecordingError([p for e in errors for p in e.problems]) from (
+            causes[0] if causes else None
+        )
+    recording = Recording(meta=meta, table=table)
+    if validate:
+        problems = validate_recording(
+            recording, source=str(path), descriptor=descriptor, sidecar=str(sidecar)
+        )
+        if problems:
+            raise RecordingError(problems)
+    return recording
+
+
+def write_recording(
+    recording: Recording,
+    path: Path | str,
+    *,
+    force: bool = False,
+    validate: bool = True,
+) -> Path:
+    """Write a recording's table (format by suffix) and its sidecar ``<stem>.json``, atomically.
+
+    Both files are first written to temporary files; the table is renamed into place first and
+    the sidecar last, so a table whose sidecar exists is complete. The table's index is not
+    written.
+
+    Parameters
+    ----------
+    recording
+        The recording.
+    path
+        The ``.csv`` or ``.parquet`` target; missing parent folders are created.
+    force
+        Replace existing files. Without it, if either the table or the sidecar exists, nothing
+        is written.
+    validate
+        Refuse to write a recording that :func:`~dadyn.data.validate.validate_recording` finds
+        problems in.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    FileExistsError
+        The table or sidecar exists and ``force`` is false; the message names them and says
+        "pass --force to overwrite".
+    RecordingError
+        Unsupported suffix, or (with ``validate``) the recording is not canonical.
+    """
+    path = Path(path)
+    kind = _table_format(path)
+    sidecar = sidecar_path(path)
+    if not force:
+        existing = [p for p in (path, sidecar) if p.exists()]
+        if existing:
+            raise exists_error(*existing)
+    if validate:
+        problems = validate_recording(recording, source=str(path), sidecar=str(sidecar))
+        if problems:
+            raise RecordingError(problems)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    meta_text = recording.meta.model_dump_json(indent=2) + "\n"
+    with atomic_path(sidecar, force=force) as meta_tmp, atomic_path(path, force=force) as table_tmp:
+        if kind == "csv":
+            recording.table.to_csv(table_tmp, index=False)
+        else:
+            recording.table.to_parquet(table_tmp, index=False, engine="pyarrow")
+        meta_tmp.write_text(meta_text, encoding="utf-8")
+    return path
+
+
+def read_recording_folder(
+    folder: Path | str,
+    *,
+    descriptor: RobotDescriptor | None = None,
+    validate: bool = True,
+) -> list[Recording]:
+    """Read every recording in a folder (not its subfolders), sorted by recording id.
+
+    Every ``.csv`` and ``.parquet`` file whose name does not start with a dot is a recording
+    table and needs its sidecar. All files are read before anything is raised, so the error
+    lists the problems of every file.
+
+    Parameters
+    ----------
+    folder
+        The folder.
+    descriptor
+        The robot that made the recordings (see :func:`read_recording`).
+    validate
+        Check every table.
+
+    Returns
+    -------
+    list[Recording]
+        At least one recording, sorted by ``recording_id``.
+
+    Raises
+    ------
+    RecordingError
+        The folder is missing or holds no tables; a table has no sidecar, or a sidecar is
+        shared by two tables; two recordings share a recording id; or any recording fails to
+        read or validate.
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        what = "is not a folder" if folder.exists() else "folder not found"
+        raise RecordingError(Problem(str(folder), None, None, what))
+    tables = sorted(
+        p
+        for p in folder.iterdir()
+        if p.is_file() and p.suffix.lower() in TABLE_SUFFIXES and not p.name.startswith(".")
+    )
+    if not tables:
+        raise RecordingError(
+            Problem(str(folder), None, None, "no recordings (no .csv or .parquet tables)")
+        )
+
+    problems: list[Problem] = []
+    by_sidecar: dict[Path, list[Path]] = defaultdict(list)
+    for table in tables:
+        by_sidecar[sidecar_path(table)].append(table)
+    for sidecar, owners in by_sidecar.items():
+        if len(owners) > 1:
+            names = " and ".join(p.name for p in owners)
+            problems.append(
+                Problem(
+                    str(sidecar),
+                    None,
+                    None,
+                    f"sidecar is shared by {names}; keep one table per recording",
+                )
+            )
+
+    recordings: list[tuple[Recording, Path]] = []
+    for table in tables:
+        if len(by_sidecar[sidecar_path(table)]) > 1:
+            continue
+        try:
+            rec = read_recording(table, descriptor=descriptor, validate=validate)
+        except RecordingError as exc:
+            problems.extend(exc.problems)
+        else:
+            recordings.append((rec, table))
+
+    by_id: dict[str, list[Path]] = defaultdict(list)
+    for rec, table in recordings:
+        by_id[rec.recording_id].append(table)
+    for rid, owners in by_id.items():
+        if len(owners) > 1:
+            names = " and ".join(p.name for p in owners)
+            problems.append(
+                Problem(str(folder), None, None, f"recording id {rid!r} is used by {names}")
+            )
+    if problems:
+        raise RecordingError(problems)
+    return [rec for rec, _ in sorted(recordings, key=lambda item: item[0].recording_id)]

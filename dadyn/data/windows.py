@@ -1,0 +1,160 @@
+"""Windows over recordings: ``x_t``, the next window ``x_{t+1}``, the action ``a_t``, the label.
+
+A :class:`WindowSet` keeps each recording's samples once, in one contiguous (N × F) tensor, and
+the start index of every window; windows are strided views of it
+(:meth:`WindowSet.view`), and a batch gathers only the windows it needs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class WindowConfig(BaseModel):
+    """How windows are cut (in samples)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    length: int = Field(default=50, gt=1, description="samples per window T")
+    stride: int = Field(default=5, gt=0, description="samples between window starts")
+    horizon: int = Field(
+        default=10, gt=0, description="samples from x_t to the next window x_{t+1}"
+    )
+
+
+@dataclass
+class WindowSet:
+    """All windows of one robot in one split.
+
+    Attributes
+    ----------
+    samples
+        Scaled features of the split's recordings, concatenated (N × F).
+    actions
+        Per-sample actions (N × A): the fin part of ``samples``.
+    targets
+        Per-sample labels (N × 3), NaN where unknown.
+    starts
+        Start index of every window (W,) into ``samples``.
+    recording
+        Index into ``recording_ids`` of each window (W,).
+    """
+
+    samples: torch.Tensor
+    actions: torch.Tensor
+    targets: torch.Tensor
+    starts: torch.Tensor
+    recording: torch.Tensor
+    recording_ids: list[str]
+    domain: int
+    config: WindowConfig
+
+    def __len__(self) -> int:
+        return int(self.starts.shape[0])
+
+    @property
+    def n_features(self) -> int:
+        return int(self.samples.shape[1])
+
+    @property
+    def action_dim(self) -> int:
+        return int(self.actions.shape[1])
+
+    def view(self) -> torch.Tensor:
+        """Every window position over ``samples`` as a strided view (no copy): (N−T+1, T, F)."""
+        return self.samples.unfold(0, self.config.length, 1).transpose(1, 2)
+
+    def _gather(self, source: torch.Tensor, starts: torch.Tensor) -> torch.Tensor:
+        offsets = torch.arange(self.config.length)
+        return source[starts[:, None] + offsets[None, :]]
+
+    def x(self, idx: torch.Tensor | slice = slice(None)) -> torch.Tensor:
+        """Windows ``x_t`` (B × T × F)."""
+        return self._gather(self.samples, self.starts[idx])
+
+    def x_next(self, idx: torch.Tensor | slice = slice(None)) -> torch.Tensor:
+        """The next windows ``x_{t+1}``, ``horizon`` samples later (B × T × F)."""
+        return self._gather(self.samples, self.starts[idx] + self.config.horizon)
+
+    def action(self, idx: torch.Tensor | slice = slice(None)) -> torch.Tensor:
+        """``a_t``: the mean command over the samples between the ends of x_t and x_{t+1}."""
+        first = self.starts[idx] + self.config.length
+        steps = torch.arange(self.config.horizon)
+        return self.actions[first[:, None] + steps[None, :]].mean(dim=1)
+
+    def y(self, idx: torch.Tensor | slice = slice(None)) -> torch.Tensor:
+        """Labels at each window's last sample (B × 3): a causal estimate."""
+        return self.targets[self.starts[idx] + self.config.length - 1]
+
+    def labelled(self) -> WindowSet:
+        """The windows whose label is known (all three components finite)."""
+        keep = torch.isfinite(self.y()).all(dim=1)
+        return self.subset(keep)
+
+    def subset(self, keep: torch.Tensor) -> WindowSet:
+        """The windows selected by a boolean mask or an index tensor."""
+        return WindowSet(
+            samples=self.samples,
+            actions=self.actions,
+            targets=self.targets,
+            starts=self.starts[keep],
+            recording=self.recording[keep],
+            recording_ids=self.recording_ids,
+            domain=self.domain,
+            config=self.config,
+        )
+
+    def by_recording(self) -> dict[str, WindowSet]:
+        """One set per recording, in recording order."""
+        return {
+            rid: self.subset(self.recording == k)
+            for k, rid in enumerate(self.recording_ids)
+            if bool((self.recording == k).any())
+        }
+
+
+def make_window_set(
+    samples: list[np.ndarray],
+    targets: list[np.ndarray],
+    recording_ids: list[str],
+    *,
+    action_columns: slice,
+    domain: int,
+    config: WindowConfig,
+) -> WindowSet:
+    """Concatenate recordings and index every window that stays inside its own recording.
+
+    A window and its next window (``horizon`` later) must both end inside the recording, so no
+    window spans two runs.
+    """
+    if not samples:
+        raise ValueError("no recordings to cut windows from")
+    starts: list[np.ndarray] = []
+    which: list[np.ndarray] = []
+    offset = 0
+    span = config.length + config.horizon
+    for k, (s, rid) in enumerate(zip(samples, recording_ids, strict=True)):
+        n = len(s)
+        if n < span:
+            raise ValueError(
+                f"recording {rid!r} has {n} samples, fewer than one window plus horizon ({span})"
+            )
+        local = np.arange(0, n - span + 1, config.stride)
+        starts.append(local + offset)
+        which.append(np.full(len(local), k))
+        offset += n
+    all_samples = torch.from_numpy(np.concatenate(samples).astype(np.float32))
+    return WindowSet(
+        samples=all_samples,
+        actions=all_samples[:, action_columns],
+        targets=torch.from_numpy(np.concatenate(targets).astype(np.float32)),
+        starts=torch.from_numpy(np.concatenate(starts)).long(),
+        recording=torch.from_numpy(np.concatenate(which)).long(),
+        recording_ids=list(recording_ids),
+        domain=domain,
+        config=config,
+    )

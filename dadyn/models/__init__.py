@@ -1,0 +1,1 @@
+"""Model interfaces (Encoder, Aligner, Probe) and their built-in implementations."""

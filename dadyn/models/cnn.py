@@ -1,0 +1,52 @@
+"""The paper's 1D-CNN encoder: Conv1d, max-pooling, dense layers, latent."""
+
+from __future__ import annotations
+
+import torch
+from pydantic import Field
+from torch import nn
+
+from dadyn.models.encoder import Encoder
+from dadyn.plugin import PluginConfig
+
+
+class CnnConfig(PluginConfig):
+    """Sizes of the CNN encoder."""
+
+    channels: int = Field(default=32, gt=0, description="Conv1d output channels")
+    kernel_size: int = Field(default=5, gt=0, description="Conv1d kernel (samples)")
+    pool: int = Field(default=2, gt=0, description="max-pooling factor")
+    hidden: int = Field(default=64, gt=0, description="dense layer width")
+    latent_dim: int = Field(default=16, gt=0, description="size of the latent vector")
+
+
+class CnnEncoder(Encoder):
+    """Short-term temporal patterns by one Conv1d, then pooled and compressed to a latent."""
+
+    name = "cnn"
+    Config = CnnConfig
+
+    def __init__(self, config: CnnConfig, *, n_features: int, window: int) -> None:
+        super().__init__()
+        self.config = config
+        if window < config.pool:
+            raise ValueError(f"window {window} is shorter than the pooling factor {config.pool}")
+        self.conv = nn.Conv1d(
+            n_features, config.channels, config.kernel_size, padding=config.kernel_size // 2
+        )
+        self.pool = nn.MaxPool1d(config.pool)
+        pooled = (window + 2 * (config.kernel_size // 2) - config.kernel_size + 1) // config.pool
+        self.head = nn.Sequential(
+            nn.Flatten(),
+            nn.Linear(config.channels * pooled, config.hidden),
+            nn.ReLU(),
+            nn.Linear(config.hidden, config.latent_dim),
+        )
+
+    @property
+    def latent_dim(self) -> int:
+        return self.config.latent_dim
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = self.pool(torch.relu(self.conv(x.transpose(1, 2))))
+        return self.head(h)

@@ -1,0 +1,58 @@
+"""Linear probe: ridge regression on frozen latents, α chosen on the validation recordings."""
+
+from __future__ import annotations
+
+from typing import Self
+
+import numpy as np
+from pydantic import Field
+from sklearn.linear_model import Ridge
+from sklearn.metrics import mean_squared_error
+from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.preprocessing import StandardScaler
+
+from dadyn.models.probe import Probe
+from dadyn.plugin import PluginConfig
+
+
+class LinearProbeConfig(PluginConfig):
+    """The α grid searched on validation data."""
+
+    alphas: tuple[float, ...] = Field(
+        default=tuple(float(a) for a in np.logspace(-4, 3, 15)),
+        min_length=1,
+        description="ridge penalties tried; the one with the lowest validation MSE is kept",
+    )
+
+
+class LinearProbe(Probe):
+    """Standardised latents → ridge regression to (vx, vy, wz)."""
+
+    name = "linear"
+    Config = LinearProbeConfig
+
+    def __init__(self, config: LinearProbeConfig | None = None) -> None:
+        self.config = config if config is not None else LinearProbeConfig()
+        self.alpha: float | None = None
+        self.val_mse: dict[float, float] = {}
+        self._model: Pipeline | None = None
+
+    def fit(self, z: np.ndarray, y: np.ndarray, z_val: np.ndarray, y_val: np.ndarray) -> Self:
+        if len(z) == 0 or len(z_val) == 0:
+            raise ValueError("the linear probe needs training and validation samples")
+        y_scale = y.std(axis=0) + 1e-12
+        best: tuple[float, Pipeline] | None = None
+        for alpha in self.config.alphas:
+            model = make_pipeline(StandardScaler(), Ridge(alpha=alpha)).fit(z, y)
+            mse = mean_squared_error(y_val / y_scale, model.predict(z_val) / y_scale)
+            self.val_mse[alpha] = float(mse)
+            if best is None or mse < self.val_mse[best[0]]:
+                best = (alpha, model)
+        assert best is not None
+        self.alpha, self._model = best
+        return self
+
+    def predict(self, z: np.ndarray) -> np.ndarray:
+        if self._model is None:
+            raise RuntimeError("the probe is not fitted: call fit() first")
+        return np.asarray(self._model.predict(z))

@@ -1,0 +1,1 @@
+"""Run-folder outputs: tables, manifest and report files."""

@@ -1,0 +1,70 @@
+"""Write a run's results into its folder, atomically, refusing to overwrite unless forced."""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from dadyn.atomic import atomic_write_bytes, atomic_write_text, exists_error
+from dadyn.experiment import Results
+from dadyn.report.manifest import manifest
+from dadyn.report.tables import markdown_table
+
+RESULT_FILES = (
+    "results.json",
+    "results.csv",
+    "results_per_recording.csv",
+    "results.md",
+    "weights.pt",
+    "predictions.npz",
+    "manifest.json",
+)
+
+
+def write_run(results: Results, out: Path, *, force: bool = False, wall_time: float = 0.0) -> Path:
+    """Write table, per-recording metrics, predictions, weights and manifest into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    taken = [out / f for f in RESULT_FILES if (out / f).exists()]
+    if taken and not force:
+        raise exists_error(*taken)
+    cfg = results.config.model_dump(mode="json")
+    payload = {
+        "models": results.table.to_dict(orient="records"),
+        "per_recording": results.per_recording.to_dict(orient="records"),
+        "histories": {k: h.losses for k, h in results.histories.items()},
+        "probe_alphas": results.probe_alphas,
+        "dataset": results.dataset_summary,
+        "wall_time_s": wall_time,
+    }
+    atomic_write_text(out / "results.json", json.dumps(payload, indent=2) + "\n", force=force)
+    atomic_write_text(out / "results.csv", results.table.to_csv(index=False), force=force)
+    atomic_write_text(
+        out / "results_per_recording.csv", results.per_recording.to_csv(index=False), force=force
+    )
+    title = (
+        f"# {cfg['source']['name']} → {cfg['target']['name']}, aligner {cfg['aligner']['name']}"
+        f", encoder {cfg['encoder']['name']}, seed {cfg['seed']}\n\n"
+        "RMSE and MAE on the target's test recordings, averaged over recordings "
+        "(m/s for vx, vy; rad/s for wz).\n\n"
+    )
+    atomic_write_text(out / "results.md", title + markdown_table(results.table), force=force)
+    buf = io.BytesIO()
+    torch.save(results.weights, buf)
+    atomic_write_bytes(out / "weights.pt", buf.getvalue(), force=force)
+    buf = io.BytesIO()
+    np.savez_compressed(
+        buf,
+        **{
+            f"{m}/{rid}": arr
+            for m, recs in results.predictions.items()
+            for rid, arr in recs.items()
+        },
+    )
+    atomic_write_bytes(out / "predictions.npz", buf.getvalue(), force=force)
+    man = manifest(cfg, seed=results.config.seed, extra={"wall_time_s": wall_time})
+    atomic_write_text(out / "manifest.json", json.dumps(man, indent=2) + "\n", force=force)
+    return out

@@ -1,0 +1,236 @@
+"""Training loops: the autoencoder with alignment, and the supervised baselines.
+
+Batches are gathered straight from each robot's window index (no per-sample Dataset/collate),
+which is what makes the loop several times faster than a plain DataLoader loop over the same
+model (see ``benchmarks/test_train_speed.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from pydantic import BaseModel, ConfigDict, Field
+from torch import nn
+from torch.nn import functional as F
+
+from dadyn.data.windows import WindowSet
+from dadyn.models.aligner import Aligner
+from dadyn.models.autoencoder import Autoencoder
+from dadyn.progress import NullReporter, Reporter
+
+
+class TrainConfig(BaseModel):
+    """Optimisation settings (the paper's by default)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    epochs: int = Field(default=50, gt=0)
+    batch_size: int = Field(default=256, gt=1)
+    lr: float = Field(default=1e-3, gt=0)
+    lambda_dyn: float = Field(default=0.5, ge=0, description="weight of L_dyn")
+    lambda_align: float = Field(default=0.5, ge=0, description="weight of L_align")
+    detach_dyn_target: bool = Field(
+        default=True,
+        description="stop the gradient through z_{t+1} in L_dyn, so the latent cannot "
+        "shrink towards a trivially predictable point",
+    )
+
+
+class TrainingDivergedError(RuntimeError):
+    """A loss term became NaN or infinite."""
+
+
+@dataclass
+class History:
+    """Per-epoch means of each loss term, and the aligner's diagnostics."""
+
+    losses: dict[str, list[float]] = field(default_factory=dict)
+
+    def add(self, epoch_sums: dict[str, float], steps: int) -> None:
+        for k, v in epoch_sums.items():
+            self.losses.setdefault(k, []).append(v / steps)
+
+    def last(self) -> dict[str, float]:
+        return {k: v[-1] for k, v in self.losses.items() if v}
+
+
+def _check(name: str, value: torch.Tensor, stage: str, epoch: int, step: int) -> None:
+    if not torch.isfinite(value):
+        raise TrainingDivergedError(
+            f"{stage}: loss term {name} is {value.item()} at epoch {epoch + 1}, step {step + 1}; "
+            "lower the learning rate or check the input scaling"
+        )
+
+
+def _cycled_permutation(n: int, total: int, gen: torch.Generator) -> torch.Tensor:
+    reps = math.ceil(total / n)
+    return torch.cat([torch.randperm(n, generator=gen) for _ in range(reps)])[:total]
+
+
+def train_autoencoder(
+    model: Autoencoder,
+    aligner: Aligner,
+    source: WindowSet,
+    target: WindowSet,
+    config: TrainConfig,
+    *,
+    seed: int,
+    reporter: Reporter | None = None,
+    stage: str = "autoencoder",
+) -> History:
+    """Minimise ``L_recon + λ_dyn·L_dyn + λ_align·L_align`` over both robots' windows.
+
+    Every batch holds half source and half target windows; an epoch is one pass over the
+    larger robot's windows (the smaller one is cycled). ``L_recon`` is the mean over the two
+    robots of each robot's reconstruction MSE through its own decoder.
+    """
+    reporter = reporter or NullReporter()
+    gen = torch.Generator().manual_seed(seed)
+    groups = [{"params": model.parameters()}]
+    aligner_params = [p for p in aligner.parameters() if p.requires_grad]
+    if aligner_params:
+        groups.append({"params": aligner_params})
+    opt = torch.optim.Adam(groups, lr=config.lr)
+    half = config.batch_size // 2
+    steps = math.ceil(max(len(source), len(target)) / half)
+    total = config.epochs * steps
+    history = History()
+    reporter.start(stage, config.epochs)
+    model.train()
+    aligner.train()
+    for epoch in range(config.epochs):
+        perm_s = _cycled_permutation(len(source), steps * half, gen)
+        perm_t = _cycled_permutation(len(target), steps * half, gen)
+        sums = {"recon": 0.0, "dyn": 0.0, "align": 0.0, "total": 0.0}
+        for step in range(steps):
+            i_s, i_t = (
+                perm_s[step * half : (step + 1) * half],
+                perm_t[step * half : (step + 1) * half],
+            )
+            x = torch.cat([source.x(i_s), target.x(i_t)])
+            x_next = torch.cat([source.x_next(i_s), target.x_next(i_t)])
+            a = torch.cat([source.action(i_s), target.action(i_t)])
+            z = model.encoder(x)
+            n_s = len(i_s)
+            recon = 0.5 * (
+                F.mse_loss(model.decoders[0](z[:n_s]), x[:n_s])
+                + F.mse_loss(model.decoders[1](z[n_s:]), x[n_s:])
+            )
+            z_next = model.encoder(x_next)
+            if config.detach_dyn_target:
+                z_next = z_next.detach()
+            dyn = F.mse_loss(model.dynamics(z, a), z_next)
+            progress = (epoch * steps + step) / max(total - 1, 1)
+            align = aligner(z[:n_s], z[n_s:], progress=progress)
+            loss = recon + config.lambda_dyn * dyn + config.lambda_align * align
+            for name, term in (("L_recon", recon), ("L_dyn", dyn), ("L_align", align)):
+                _check(name, term, stage, epoch, step)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            sums["recon"] += recon.item()
+            sums["dyn"] += dyn.item()
+            sums["align"] += align.item()
+            sums["total"] += loss.item()
+        history.add(sums, steps)
+        for k, v in aligner.stats.items():
+            history.losses.setdefault(f"aligner_{k}", []).append(float(v))
+        reporter.advance(stage, history.last())
+    reporter.end(stage)
+    model.eval()
+    aligner.eval()
+    return history
+
+
+@dataclass
+class LabelScaler:
+    """Standardises labels for training and maps predictions back to SI units."""
+
+    mean: torch.Tensor
+    std: torch.Tensor
+
+    @classmethod
+    def fit(cls, y: torch.Tensor) -> LabelScaler:
+        return cls(y.mean(dim=0), y.std(dim=0).clamp_min(1e-8))
+
+    def forward(self, y: torch.Tensor) -> torch.Tensor:
+        return (y - self.mean) / self.std
+
+    def inverse(self, y: torch.Tensor) -> torch.Tensor:
+        return y * self.std + self.mean
+
+
+def train_regressor(
+    model: nn.Module,
+    sets: list[WindowSet],
+    config: TrainConfig,
+    *,
+    seed: int,
+    reporter: Reporter | None = None,
+    stage: str = "regressor",
+) -> tuple[History, LabelScaler]:
+    """Train a supervised baseline on the labelled windows of ``sets`` (MSE, standardised
+    labels); an epoch is one pass over all of them."""
+    reporter = reporter or NullReporter()
+    gen = torch.Generator().manual_seed(seed)
+    labelled = [s.labelled() for s in sets]
+    if sum(len(s) for s in labelled) == 0:
+        raise ValueError(f"{stage}: no labelled windows to train on")
+    owner = torch.cat([torch.full((len(s),), k) for k, s in enumerate(labelled)])
+    local = torch.cat([torch.arange(len(s)) for s in labelled])
+    scaler = LabelScaler.fit(torch.cat([s.y() for s in labelled]))
+    opt = torch.optim.Adam(model.parameters(), lr=config.lr)
+    n = len(owner)
+    steps = math.ceil(n / config.batch_size)
+    history = History()
+    reporter.start(stage, config.epochs)
+    model.train()
+    for epoch in range(config.epochs):
+        perm = torch.randperm(n, generator=gen)
+        total = 0.0
+        for step in range(steps):
+            idx = perm[step * config.batch_size : (step + 1) * config.batch_size]
+            xs, ys = [], []
+            for k, s in enumerate(labelled):
+                sel = local[idx[owner[idx] == k]]
+                if len(sel):
+                    xs.append(s.x(sel))
+                    ys.append(s.y(sel))
+            loss = F.mse_loss(model(torch.cat(xs)), scaler.forward(torch.cat(ys)))
+            _check("L_mse", loss, stage, epoch, step)
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            total += loss.item()
+        history.add({"mse": total}, steps)
+        reporter.advance(stage, history.last())
+    reporter.end(stage)
+    model.eval()
+    return history, scaler
+
+
+@torch.no_grad()
+def encode(encoder: nn.Module, windows: WindowSet, batch: int = 4096) -> np.ndarray:
+    """Latents of every window (W × D) from the frozen encoder."""
+    encoder.eval()
+    out = [
+        encoder(windows.x(torch.arange(i, min(i + batch, len(windows)))))
+        for i in range(0, len(windows), batch)
+    ]
+    return torch.cat(out).numpy() if out else np.zeros((0, 0), dtype=np.float32)
+
+
+@torch.no_grad()
+def predict_regressor(
+    model: nn.Module, scaler: LabelScaler, windows: WindowSet, batch: int = 4096
+) -> np.ndarray:
+    """Predictions in SI units (W × 3) of a trained baseline."""
+    model.eval()
+    out = [
+        scaler.inverse(model(windows.x(torch.arange(i, min(i + batch, len(windows))))))
+        for i in range(0, len(windows), batch)
+    ]
+    return torch.cat(out).numpy()

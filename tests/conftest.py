@@ -1,0 +1,59 @@
+"""Shared fixtures: fake installed distributions with entry points."""
+
+from __future__ import annotations
+
+import sys
+import textwrap
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+from dadyn import registry as reg
+
+FakeDist = Callable[..., Path]
+
+
+@pytest.fixture
+def fake_dist(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[FakeDist]:
+    """Make ``fake_dist(name, entry_points, modules)`` visible on ``sys.path``.
+
+    ``entry_points`` maps group → {plugin name: "module:attr"}; ``modules`` maps a module
+    name to its source. The distribution is a real ``*.dist-info`` folder, as pip leaves it.
+    """
+    made: list[str] = []
+
+    def make(
+        name: str,
+        entry_points: dict[str, dict[str, str]],
+        modules: dict[str, str] | None = None,
+        version: str = "1.0",
+    ) -> Path:
+        root = tmp_path / f"site-{name}"
+        info = root / f"{name.replace('-', '_')}-{version}.dist-info"
+        info.mkdir(parents=True)
+        (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: {version}\n")
+        lines = []
+        for group, eps in entry_points.items():
+            lines.append(f"[{group}]")
+            lines += [f"{k} = {v}" for k, v in eps.items()]
+        (info / "entry_points.txt").write_text("\n".join(lines) + "\n")
+        for mod, src in (modules or {}).items():
+            (root / f"{mod}.py").write_text(textwrap.dedent(src))
+            made.append(mod)
+        monkeypatch.syspath_prepend(str(root))
+        return root
+
+    yield make
+    for mod in made:
+        sys.modules.pop(mod, None)
+    for r in reg.REGISTRIES.values():
+        r._loaded.clear()
+
+
+@pytest.fixture(autouse=True)
+def _fresh_registries() -> Iterator[None]:
+    """Each test sees entry points as they are now, not as an earlier test loaded them."""
+    yield
+    for r in reg.REGISTRIES.values():
+        r._loaded.clear()

@@ -1,0 +1,102 @@
+"""`dadyn run` end to end on a tiny dataset, and its config errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from dadyn.cli import app
+from dadyn.data.io import write_recording
+from dadyn.experiment import MODELS
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def data_dirs(tmp_path_factory, toy_recordings) -> tuple[Path, Path]:
+    root = tmp_path_factory.mktemp("robots")
+    dirs = []
+    for name, recs in zip(("ucat", "microcat"), toy_recordings, strict=True):
+        folder = root / name
+        folder.mkdir()
+        for r in recs:
+            write_recording(r, folder / f"{r.recording_id}.parquet")
+        dirs.append(folder)
+    return dirs[0], dirs[1]
+
+
+def _args(data_dirs, out: Path, *extra: str) -> list[str]:
+    return [
+        "run",
+        "--source", "ucat",
+        "--target", "microcat",
+        "--aligner", "mmd",
+        "--epochs", "1",
+        "--out", str(out),
+        "--quiet",
+        "-o", f"source.params.data_dir={data_dirs[0]}",
+        "-o", f"target.params.data_dir={data_dirs[1]}",
+        "-o", "train.batch_size=128",
+        *extra,
+    ]  # fmt: skip
+
+
+def test_run_writes_the_run_folder(data_dirs, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    res = runner.invoke(app, _args(data_dirs, out), env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    for model in MODELS:
+        assert model in res.stdout
+    for f in ("results.json", "results.csv", "results.md", "weights.pt", "manifest.json"):
+        assert (out / f).is_file()
+    payload = json.loads((out / "results.json").read_text())
+    assert [m["model"] for m in payload["models"]] == list(MODELS)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["config"]["train"]["epochs"] == 1
+    assert manifest["config"]["aligner"]["params"]["bandwidth"] == "median"
+    assert manifest["seed"] == 0
+    assert "torch" in manifest["versions"]
+
+    again = runner.invoke(app, _args(data_dirs, out))
+    assert again.exit_code == 1
+    assert again.stderr.strip() == f"error: {out} already holds results; pass --force to overwrite"
+
+
+def test_bad_plugin_params_are_located(data_dirs, tmp_path: Path) -> None:
+    res = runner.invoke(
+        app,
+        _args(data_dirs, tmp_path / "r", "-o", "aligner.params.sigma=-1", "-o", "probe.params.x=1"),
+    )
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "error: invalid experiment config:\n"
+        "  aligner.params.sigma: Input should be greater than 0 (got -1)\n"
+        "  probe.params.x: Extra inputs are not permitted (got 1)"
+    )
+
+
+def test_unknown_aligner(data_dirs, tmp_path: Path) -> None:
+    res = runner.invoke(app, [*_args(data_dirs, tmp_path / "r"), "--aligner", "mdd"])
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "error: unknown aligners plugin 'mdd'; installed: mmd. Did you mean 'mmd'?"
+    )
+
+
+def test_config_file_and_bad_keys(data_dirs, tmp_path: Path) -> None:
+    cfg = tmp_path / "exp.toml"
+    cfg.write_text("[train]\nepochs = 1\nlamda_dyn = 0.0\n")
+    res = runner.invoke(app, [*_args(data_dirs, tmp_path / "r"), "--config", str(cfg)])
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "error: invalid experiment config:\n"
+        "  train.lamda_dyn: Extra inputs are not permitted (got 0.0)"
+    )
+    bad = tmp_path / "exp.yaml"
+    bad.write_text("train: [1, 2\n")
+    res = runner.invoke(app, [*_args(data_dirs, tmp_path / "r"), "--config", str(bad)])
+    assert res.exit_code == 1
+    assert res.stderr.startswith(f"error: {bad}: not valid YAML:")

@@ -1,0 +1,155 @@
+"""The command line, as a user meets it."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from typer.testing import CliRunner
+
+from dadyn import __version__
+from dadyn.cli import app
+
+runner = CliRunner()
+
+
+def invoke(*args: str):
+    return runner.invoke(app, list(args), env={"COLUMNS": "200"})
+
+
+def test_version() -> None:
+    res = invoke("--version")
+    assert res.exit_code == 0
+    assert res.stdout.strip() == f"dadyn {__version__}"
+
+
+def test_plugins_list_shows_builtin_robots() -> None:
+    res = invoke("plugins", "list")
+    assert res.exit_code == 0
+    for word in ("ucat", "microcat", "dadyn_ucat:UCat", "dadyn_microcat:MicroCat"):
+        assert word in res.stdout
+
+
+def test_plugins_list_unknown_group() -> None:
+    res = invoke("plugins", "list", "robts")
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "error: unknown plugin group 'robts'; groups: robots, encoders, aligners, probes. "
+        "Did you mean 'robots'?"
+    )
+
+
+def test_plugins_show() -> None:
+    res = invoke("plugins", "show", "ucat")
+    assert res.exit_code == 0
+    assert "dadyn_ucat.robot.UCat" in res.stdout
+    for param in ("data_dir", "seed", "minutes"):
+        assert param in res.stdout
+
+
+def test_plugins_show_unknown() -> None:
+    res = invoke("plugins", "show", "mcrocat")
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "error: unknown plugin 'mcrocat'; installed: cnn, linear, microcat, mmd, ucat. "
+        "Did you mean 'microcat'?"
+    )
+
+
+def test_doctor_ok() -> None:
+    res = invoke("plugins", "doctor")
+    assert res.exit_code == 0
+    assert "all plugins load" in res.stdout
+
+
+def test_doctor_reports_broken_and_other_commands_still_work(fake_dist) -> None:
+    fake_dist(
+        "broken-plugin",
+        {"dadyn.robots": {"broken": "cli_broken:Broken"}},
+        {"cli_broken": "raise ImportError('missing native library')\n"},
+    )
+    res = invoke("plugins", "doctor")
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "broken: robots plugin 'broken' (cli_broken:Broken, from broken-plugin) failed to "
+        "import: ImportError: missing native library"
+    )
+    assert invoke("plugins", "list").exit_code == 0
+    assert invoke("robots", "show", "ucat").exit_code == 0
+
+
+def test_robots_show_vs_prints_the_paper_ratios() -> None:
+    res = invoke("robots", "show", "ucat", "--vs", "microcat")
+    assert res.exit_code == 0
+    assert "scale ratios" in res.stdout
+    for label, value in (
+        ("length", "3.33"),
+        ("hull diameter", "2.50"),
+        ("fin area", "4.00"),
+        ("mass", "14.67"),
+    ):
+        assert re.search(rf"│ {label}\s+│\s+{re.escape(value)} │", res.stdout), label
+    assert "mass [kg]" in res.stdout
+    assert "front_left" in res.stdout
+
+
+def test_robots_show_unknown() -> None:
+    res = invoke("robots", "show", "ucta")
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "error: unknown robots plugin 'ucta'; installed: microcat, ucat. Did you mean 'ucat'?"
+    )
+
+
+@pytest.mark.parametrize("args", [("plugins",), ("robots",), ()])
+def test_bare_groups_show_help(args: tuple[str, ...]) -> None:
+    res = invoke(*args)
+    assert "Usage" in res.output
+
+
+def _write(folder, rec, name: str) -> None:
+    from dadyn.data.io import write_recording
+
+    write_recording(rec, folder / name, validate=False)
+
+
+def test_recordings_validate_ok_and_bad(tmp_path) -> None:
+    from tests.data.factory import canonical_recording
+
+    good = canonical_recording("good", n_rows=20)
+    _write(tmp_path, good, "good.parquet")
+    res = invoke("recordings", "validate", str(tmp_path / "good.parquet"))
+    assert res.exit_code == 0, res.output
+    assert f"ok   {tmp_path / 'good.parquet'} (20 rows" in res.stdout
+
+    bad = canonical_recording("bad", n_rows=20)
+    bad.table.loc[5, "time"] = bad.table.loc[3, "time"]
+    _write(tmp_path, bad, "bad.csv")
+    res = invoke("recordings", "validate", str(tmp_path))
+    assert res.exit_code == 1
+    assert f"{tmp_path / 'bad.csv'}: column 'time', row 5: time does not increase" in res.stderr
+    assert res.stderr.strip().endswith("error: 1 of 2 recording(s) failed validation")
+
+
+def test_recordings_validate_fin_count_against_robot(tmp_path) -> None:
+    from tests.data.factory import canonical_recording
+
+    _write(tmp_path, canonical_recording("three", n_rows=20, n_fins=3), "three.parquet")
+    res = invoke("recordings", "validate", str(tmp_path / "three.parquet"))
+    assert res.exit_code == 1
+    assert "has 3 fins (fin1..fin3), robot 'ucat' has 4" in res.stderr
+
+
+def test_recordings_validate_unknown_robot_is_noted(tmp_path) -> None:
+    from tests.data.factory import canonical_recording
+
+    _write(tmp_path, canonical_recording("x", robot="nobot", n_rows=20), "x.parquet")
+    res = invoke("recordings", "validate", str(tmp_path / "x.parquet"))
+    assert res.exit_code == 0
+    assert "note: robot 'nobot' is not installed" in res.stderr
+
+
+def test_recordings_validate_missing_path(tmp_path) -> None:
+    res = invoke("recordings", "validate", str(tmp_path / "nope.csv"))
+    assert res.exit_code == 1
+    assert res.stderr.strip() == f"error: {tmp_path / 'nope.csv'}: no such file or folder"
