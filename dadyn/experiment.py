@@ -125,6 +125,10 @@ class Results:
     weights: dict[str, dict[str, torch.Tensor]]
     probe_alphas: dict[str, float]
     dataset_summary: dict[str, Any] = field(default_factory=dict)
+    embeddings: dict[str, np.ndarray] = field(default_factory=dict)
+    """Test windows of both robots, flattened (``inputs_source``, ``inputs_target``), their
+    latents (``latents_source``, ``latents_target``), labels (``labels_*``) and time stamps
+    of the target predictions (``time/<recording>``), for plots made without retraining."""
 
 
 def _summary(data: TransferDataset) -> dict[str, Any]:
@@ -134,6 +138,23 @@ def _summary(data: TransferDataset) -> dict[str, Any]:
             split: {"recordings": ws.recording_ids, "windows": len(ws)}
             for split, ws in dom.splits.items()
         }
+    return out
+
+
+def _embeddings(
+    encoder: torch.nn.Module, data: TransferDataset, *, max_windows: int, seed: int
+) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    gen = torch.Generator().manual_seed(seed)
+    for key, dom in (("source", data.source), ("target", data.target)):
+        ws = dom.splits["test"]
+        if len(ws) > max_windows:
+            ws = ws.subset(torch.randperm(len(ws), generator=gen)[:max_windows].sort().values)
+        out[f"inputs_{key}"] = ws.x().flatten(1).numpy()
+        out[f"latents_{key}"] = encode(encoder, ws)
+        out[f"labels_{key}"] = ws.y().numpy()
+    for rid, ws in data.target.splits["test"].labelled().by_recording().items():
+        out[f"time/{rid}"] = ws.t().numpy()
     return out
 
 
@@ -252,4 +273,5 @@ def run_experiment(
             "AE source head": float(getattr(source_head, "alpha", float("nan"))),
         },
         dataset_summary=_summary(data),
+        embeddings=_embeddings(ae.encoder, data, max_windows=2000, seed=config.seed),
     )

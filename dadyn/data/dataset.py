@@ -120,6 +120,7 @@ def build_dataset(
                 action_columns=acts,
                 domain=d,
                 config=window,
+                times=[r.table["time"].to_numpy(np.float64) for r in groups[d][s]],
             )
             for s in SPLITS
         }

@@ -52,6 +52,7 @@ class WindowSet:
     recording_ids: list[str]
     domain: int
     config: WindowConfig
+    times: torch.Tensor | None = None
 
     def __len__(self) -> int:
         return int(self.starts.shape[0])
@@ -90,6 +91,12 @@ class WindowSet:
         """Labels at each window's last sample (B × 3): a causal estimate."""
         return self.targets[self.starts[idx] + self.config.length - 1]
 
+    def t(self, idx: torch.Tensor | slice = slice(None)) -> torch.Tensor:
+        """Time stamp [s] of each window's last sample (its label's time)."""
+        if self.times is None:
+            raise ValueError("this window set was built without time stamps")
+        return self.times[self.starts[idx] + self.config.length - 1]
+
     def labelled(self) -> WindowSet:
         """The windows whose label is known (all three components finite)."""
         keep = torch.isfinite(self.y()).all(dim=1)
@@ -106,6 +113,7 @@ class WindowSet:
             recording_ids=self.recording_ids,
             domain=self.domain,
             config=self.config,
+            times=self.times,
         )
 
     def by_recording(self) -> dict[str, WindowSet]:
@@ -125,6 +133,7 @@ def make_window_set(
     action_columns: slice,
     domain: int,
     config: WindowConfig,
+    times: list[np.ndarray] | None = None,
 ) -> WindowSet:
     """Concatenate recordings and index every window that stays inside its own recording.
 
@@ -157,4 +166,5 @@ def make_window_set(
         recording_ids=list(recording_ids),
         domain=domain,
         config=config,
+        times=None if times is None else torch.from_numpy(np.concatenate(times)),
     )

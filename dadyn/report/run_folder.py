@@ -21,6 +21,7 @@ RESULT_FILES = (
     "results.md",
     "weights.pt",
     "predictions.npz",
+    "embeddings.npz",
     "manifest.json",
 )
 
@@ -65,6 +66,9 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
         },
     )
     atomic_write_bytes(out / "predictions.npz", buf.getvalue(), force=force)
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **results.embeddings)
+    atomic_write_bytes(out / "embeddings.npz", buf.getvalue(), force=force)
     man = manifest(cfg, seed=results.config.seed, extra={"wall_time_s": wall_time})
     atomic_write_text(out / "manifest.json", json.dumps(man, indent=2) + "\n", force=force)
     return out

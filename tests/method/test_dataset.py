@@ -112,3 +112,11 @@ def test_different_fin_layouts_are_an_error(toy_recordings) -> None:
         "['cos(fin4_offset)', 'fin4_amp', 'sin(fin4_offset)']; only tri: []. "
         "Map them onto one fin layout first."
     )
+
+
+def test_window_times_are_the_label_sample_times(toy_data, toy_recordings) -> None:
+    ws = toy_data.target.splits["test"]
+    first = next(r for r in toy_recordings[1] if r.meta.split == "test")
+    t = ws.t(torch.arange(3)).numpy()
+    want = first.table["time"].to_numpy()[ws.starts[:3].numpy() + ws.config.length - 1]
+    assert np.array_equal(t, want)

@@ -50,7 +50,15 @@ def test_run_writes_the_run_folder(data_dirs, tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     for model in MODELS:
         assert model in res.stdout
-    for f in ("results.json", "results.csv", "results.md", "weights.pt", "manifest.json"):
+    for f in (
+        "results.json",
+        "results.csv",
+        "results.md",
+        "weights.pt",
+        "manifest.json",
+        "embeddings.npz",
+        "predictions.npz",
+    ):
         assert (out / f).is_file()
     payload = json.loads((out / "results.json").read_text())
     assert [m["model"] for m in payload["models"]] == list(MODELS)
