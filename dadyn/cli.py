@@ -298,6 +298,56 @@ def recordings_validate(
         raise fail(f"{bad} of {len(files)} recording(s) failed validation")
 
 
+@app.command("simulate")
+def simulate(
+    robot: Annotated[str, typer.Argument(help="A simulated robot plugin (ucat, microcat).")],
+    out: Annotated[Path, typer.Option(help="Folder for the canonical recordings.")],
+    minutes: Annotated[float, typer.Option(help="Minutes of training data.")] = 20.0,
+    seed: Annotated[int, typer.Option(help="Dataset seed.")] = 0,
+    workers: Annotated[int, typer.Option(help="Parallel simulation processes.")] = 2,
+    force: Annotated[bool, typer.Option(help="Overwrite existing recordings.")] = False,
+) -> None:
+    """Simulate a robot's dataset: training, validation and three test recordings."""
+    import time
+
+    from dadyn.sim.dataset import simulate_dataset
+    from dadyn.sim.robot import SimulatedRobot
+
+    if minutes <= 0:
+        raise fail(f"--minutes must be positive, got {minutes:g}")
+    try:
+        plugin = registry("robots").create(robot)
+    except PluginError as exc:
+        raise fail(str(exc)) from None
+    if not isinstance(plugin, SimulatedRobot):
+        raise fail(f"robot {robot!r} is not simulated: it has no hydrodynamic parameters")
+    started = time.perf_counter()
+    try:
+        paths = simulate_dataset(
+            plugin.descriptor(),
+            plugin.hydrodynamics(),
+            minutes=minutes,
+            seed=seed,
+            out_dir=out,
+            force=force,
+            workers=workers,
+        )
+    except FileExistsError as exc:
+        raise fail(str(exc)) from None
+    table = Table(title=f"{robot}: {len(paths)} recordings in {out}")
+    for col in ("recording", "split", "rows", "minutes"):
+        table.add_column(col)
+    from dadyn.data.io import read_recording
+
+    for path in paths:
+        rec = read_recording(path, validate=False)
+        table.add_row(
+            rec.recording_id, str(rec.meta.split), str(len(rec.table)), f"{rec.duration / 60:.1f}"
+        )
+    console.print(table)
+    console.print(f"simulated in {time.perf_counter() - started:.1f} s")
+
+
 @app.command("run")
 def run(
     source: Annotated[str | None, typer.Option(help="Source robot (default ucat).")] = None,

@@ -8,6 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from dadyn import __version__
+from dadyn import registry as reg
 from dadyn.cli import app
 
 runner = CliRunner()
@@ -50,8 +51,9 @@ def test_plugins_show() -> None:
 def test_plugins_show_unknown() -> None:
     res = invoke("plugins", "show", "mcrocat")
     assert res.exit_code == 1
+    everything = sorted({n for r in reg.REGISTRIES.values() for n in r.names()})
     assert res.stderr.strip() == (
-        "error: unknown plugin 'mcrocat'; installed: cnn, linear, microcat, mmd, ucat. "
+        f"error: unknown plugin 'mcrocat'; installed: {', '.join(everything)}. "
         "Did you mean 'microcat'?"
     )
 

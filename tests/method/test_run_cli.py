@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from dadyn import registry as reg
 from dadyn.cli import app
 from dadyn.data.io import write_recording
 from dadyn.experiment import MODELS
@@ -89,8 +90,9 @@ def test_bad_plugin_params_are_located(data_dirs, tmp_path: Path) -> None:
 def test_unknown_aligner(data_dirs, tmp_path: Path) -> None:
     res = runner.invoke(app, [*_args(data_dirs, tmp_path / "r"), "--aligner", "mdd"])
     assert res.exit_code == 1
+    installed = ", ".join(reg.aligners.names())
     assert res.stderr.strip() == (
-        "error: unknown aligners plugin 'mdd'; installed: mmd. Did you mean 'mmd'?"
+        f"error: unknown aligners plugin 'mdd'; installed: {installed}. Did you mean 'mmd'?"
     )
 
 
