@@ -432,6 +432,16 @@ def run(
     console.print(f"results in {run_dir}/ ({wall:.0f} s)", soft_wrap=True)
 
 
+from dadyn.cli_report import report  # noqa: E402
+
+app.command("report")(report)
+
+
+from dadyn.cli_compare import compare  # noqa: E402
+
+app.command("compare")(compare)
+
+
 def main() -> None:
     """Entry point of the ``dadyn`` console script."""
     app()

@@ -53,7 +53,9 @@ class RichReporter:
         self._tasks[stage] = self.progress.add_task(stage, total=total, metrics="")
 
     def advance(self, stage: str, metrics: dict[str, float] | None = None) -> None:
-        shown = "  ".join(f"{k} {v:.4g}" for k, v in (metrics or {}).items())
+        shown = "  ".join(
+            f"{k} {v:.3g}" for k, v in (metrics or {}).items() if not k.startswith("aligner_")
+        )
         self.progress.update(self._tasks[stage], advance=1, metrics=shown)
 
     def end(self, stage: str) -> None:

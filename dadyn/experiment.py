@@ -24,6 +24,7 @@ from dadyn.data.windows import WindowConfig, WindowSet
 from dadyn.evaluate import average_over_recordings, evaluate_recordings
 from dadyn.models.autoencoder import Autoencoder
 from dadyn.models.baseline import CnnRegressor
+from dadyn.plugin import build_kwargs
 from dadyn.progress import NullReporter, Reporter
 from dadyn.registry import PluginConfigError, registry
 from dadyn.train import (
@@ -127,8 +128,9 @@ class Results:
     dataset_summary: dict[str, Any] = field(default_factory=dict)
     embeddings: dict[str, np.ndarray] = field(default_factory=dict)
     """Test windows of both robots, flattened (``inputs_source``, ``inputs_target``), their
-    latents (``latents_source``, ``latents_target``), labels (``labels_*``) and time stamps
-    of the target predictions (``time/<recording>``), for plots made without retraining."""
+    latents (``latents_source``, ``latents_target``), labels (``labels_*``), and the time
+    stamps and labels of the target predictions (``time/<recording>``, ``labels/<recording>``),
+    for plots made without retraining."""
 
 
 def _summary(data: TransferDataset) -> dict[str, Any]:
@@ -155,6 +157,7 @@ def _embeddings(
         out[f"labels_{key}"] = ws.y().numpy()
     for rid, ws in data.target.splits["test"].labelled().by_recording().items():
         out[f"time/{rid}"] = ws.t().numpy()
+        out[f"labels/{rid}"] = ws.y().numpy()
     return out
 
 
@@ -221,7 +224,12 @@ def run_experiment(
         n_features=data.n_features,
         window=config.window.length,
     )
-    aligner = registry("aligners").create(config.aligner.name, config.aligner.params)
+    aligner_cls = registry("aligners").load(config.aligner.name)
+    aligner = registry("aligners").create(
+        config.aligner.name,
+        config.aligner.params,
+        **build_kwargs(aligner_cls, latent_dim=encoder.latent_dim),
+    )
     ae = Autoencoder(
         encoder,
         n_domains=2,

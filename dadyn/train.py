@@ -92,7 +92,7 @@ def train_autoencoder(
     groups = [{"params": model.parameters()}]
     aligner_params = [p for p in aligner.parameters() if p.requires_grad]
     if aligner_params:
-        groups.append({"params": aligner_params})
+        groups.append({"params": aligner_params, "lr": config.lr * aligner.lr_scale})
     opt = torch.optim.Adam(groups, lr=config.lr)
     half = config.batch_size // 2
     steps = math.ceil(max(len(source), len(target)) / half)

@@ -13,9 +13,15 @@ from dadyn.plugin import Plugin
 class Aligner(Plugin, nn.Module):
     """A differentiable loss that is ≈ 0 when the robots' latents share one distribution.
 
-    An aligner may own parameters (e.g. a domain discriminator); the trainer optimises them
-    with the model. ``stats`` holds the last call's diagnostics (e.g. the kernel bandwidth).
+    Aligners that own parameters (e.g. a domain discriminator) take ``latent_dim=D`` in their
+    constructor (or ``from_config``) and size them before the optimiser is made; the experiment
+    passes it wherever the signature accepts it (:func:`dadyn.plugin.build_kwargs`). The
+    trainer optimises an aligner's parameters in their own group, at ``lr × lr_scale`` (class
+    or instance attribute, default 1). ``stats`` holds the last call's diagnostics (e.g. the
+    kernel bandwidth).
     """
+
+    lr_scale: float = 1.0
 
     def __init__(self) -> None:
         nn.Module.__init__(self)

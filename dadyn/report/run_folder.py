@@ -1,4 +1,8 @@
-"""Write a run's results into its folder, atomically, refusing to overwrite unless forced."""
+"""Write a run's results into its folder, atomically, refusing to overwrite unless forced.
+
+The plots and reports derived from them (``plots/``, ``report.md``, ``report.html``) are then
+rendered from the written files (:mod:`dadyn.report.render`); they are always replaced.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +16,7 @@ import torch
 from dadyn.atomic import atomic_write_bytes, atomic_write_text, exists_error
 from dadyn.experiment import Results
 from dadyn.report.manifest import manifest
+from dadyn.report.render import render_report
 from dadyn.report.tables import markdown_table
 
 RESULT_FILES = (
@@ -27,7 +32,10 @@ RESULT_FILES = (
 
 
 def write_run(results: Results, out: Path, *, force: bool = False, wall_time: float = 0.0) -> Path:
-    """Write table, per-recording metrics, predictions, weights and manifest into ``out``."""
+    """Write table, per-recording metrics, predictions, weights and manifest into ``out``.
+
+    Then render the plots and reports from the written files (:func:`render_report`).
+    """
     out.mkdir(parents=True, exist_ok=True)
     taken = [out / f for f in RESULT_FILES if (out / f).exists()]
     if taken and not force:
@@ -71,4 +79,5 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
     atomic_write_bytes(out / "embeddings.npz", buf.getvalue(), force=force)
     man = manifest(cfg, seed=results.config.seed, extra={"wall_time_s": wall_time})
     atomic_write_text(out / "manifest.json", json.dumps(man, indent=2) + "\n", force=force)
+    render_report(out)
     return out

@@ -1,0 +1,39 @@
+"""The ``none`` aligner: no alignment term, for the ablation against every other aligner."""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import torch
+
+from dadyn.models.aligner import Aligner
+from dadyn.plugin import PluginConfig
+
+
+class NoAlignConfig(PluginConfig):
+    """The ``none`` aligner has no parameters."""
+
+
+class NoAligner(Aligner):
+    """Always 0: training optimises reconstruction and dynamics only.
+
+    The zero is ``0 · (Σ z_S + Σ z_T)`` rather than a constant, so that it is a node of the
+    batch's graph (with the inputs' dtype and device) and ``backward()`` through the total
+    loss behaves as for any other aligner. ``aligns = False`` tells the conformance checks
+    not to expect it to grow with a shift or to send a gradient.
+    """
+
+    name = "none"
+    Config = NoAlignConfig
+    aligns: ClassVar[bool] = False
+
+    def __init__(
+        self, config: NoAlignConfig | None = None, *, latent_dim: int | None = None
+    ) -> None:
+        super().__init__()
+        self.config = config if config is not None else NoAlignConfig()
+
+    def forward(
+        self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0
+    ) -> torch.Tensor:
+        return 0.0 * (z_source.sum() + z_target.sum())

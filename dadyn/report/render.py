@@ -1,0 +1,292 @@
+"""Render a run folder's plots and report from its saved files (no retraining).
+
+:func:`render_report` writes ``plots/*.png`` and ``plots/*.svg``, ``report.md`` (referencing
+the PNGs) and a self-contained ``report.html`` (PNGs inlined). All are derived files: each
+render replaces them, atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from html import escape
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+import pandas as pd
+from matplotlib.figure import Figure
+
+from dadyn.atomic import atomic_write_bytes, atomic_write_text
+from dadyn.evaluate import METRIC_COLUMNS
+from dadyn.report import html
+from dadyn.report.plots import (
+    alignment_panels,
+    figure_bytes,
+    plot_alignment,
+    plot_errors,
+    plot_predictions,
+    plot_training_curves,
+)
+from dadyn.report.saved import SavedRun, load_run
+from dadyn.report.tables import HEADERS, markdown_table
+
+PLOTS_DIR = "plots"
+DEFAULT_SMOOTH_S = 2.0
+
+_RC = {"svg.hashsalt": "dadyn"}
+
+
+@dataclass(frozen=True)
+class RenderedPlot:
+    """One figure, rendered."""
+
+    name: str
+    title: str
+    caption: str
+    png: bytes
+    svg: bytes
+
+
+def _file_stem(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("._") or "recording"
+
+
+def _names(run: SavedRun) -> tuple[str, str]:
+    cfg = run.config
+    return cfg.get("source", {}).get("name", "source"), cfg.get("target", {}).get("name", "target")
+
+
+def _render(fig: Figure, name: str, title: str, caption: str) -> RenderedPlot:
+    png = figure_bytes(fig, "png")
+    fig.set_layout_engine("none")
+    return RenderedPlot(
+        name=name, title=title, caption=caption, png=png, svg=figure_bytes(fig, "svg")
+    )
+
+
+def render_plots(run: SavedRun, *, smooth_s: float = DEFAULT_SMOOTH_S) -> list[RenderedPlot]:
+    """The run's figures as PNG and SVG: alignment, predictions per recording, curves, errors."""
+    if smooth_s <= 0:
+        raise ValueError(f"the moving-average window must be positive, got {smooth_s} s")
+    source, target = _names(run)
+    out: list[RenderedPlot] = []
+    with matplotlib.rc_context(_RC):
+        before, after = alignment_panels(run.embeddings, seed=int(run.manifest.get("seed", 0)))
+        out.append(
+            _render(
+                plot_alignment([before, after], source_name=source, target_name=target),
+                "alignment_pca",
+                "Data distributions before and after alignment",
+                f"Test windows of {source} and {target} on the first two principal components "
+                "of both robots pooled: the standardised input windows (left) and the "
+                "encoder's latents (right). MMD² (Gaussian kernel, median-heuristic σ) is "
+                "computed on the drawn windows in full dimension; the two values lie in different "
+                "spaces, each with its own σ.",
+            )
+        )
+        stems: set[str] = set()
+        for rid in run.recordings:
+            preds = {m: recs[rid] for m, recs in run.predictions.items() if rid in recs}
+            stem = _file_stem(rid)
+            while stem in stems:
+                stem += "_"
+            stems.add(stem)
+            truth = run.truth(rid)
+            out.append(
+                _render(
+                    plot_predictions(
+                        rid, run.time(rid), truth, preds, window_s=smooth_s, robot=target
+                    ),
+                    f"predictions_{stem}",
+                    f"Predicted vs ground-truth velocity, {target} test recording {rid}",
+                    f"vx, vy and wz of every model over time: raw predictions thin and "
+                    f"translucent, a {smooth_s:g} s centred moving average on top"
+                    + (
+                        ", ground truth in black."
+                        if truth is not None
+                        else ". The run folder holds no ground truth for this recording "
+                        f"(embeddings.npz has no labels/{rid})."
+                    ),
+                )
+            )
+        out.append(
+            _render(
+                plot_training_curves(run.histories),
+                "training_curves",
+                "Training curves",
+                "Per-epoch mean of each loss term: the autoencoder's reconstruction, "
+                "dynamics, alignment and total loss, and each supervised baseline's MSE "
+                "(log scale where all values are positive).",
+            )
+        )
+        out.append(
+            _render(
+                plot_errors(run.table),
+                "errors",
+                "Error per component",
+                "RMSE (solid) and MAE (hatched) of vx, vy and wz per model on the target's "
+                "test recordings, averaged over recordings.",
+            )
+        )
+    return out
+
+
+def _fmt(value: Any, digits: int = 4) -> str:
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def _per_recording_rows(frame: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
+    cols = [c for c in ("model", "recording", *METRIC_COLUMNS) if c in frame.columns]
+    header = [HEADERS.get(c, c) for c in cols]
+    rows = [[_fmt(r[c]) for c in cols] for _, r in frame.iterrows()]
+    return header, rows
+
+
+def _results_rows(frame: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
+    cols = ["model", *METRIC_COLUMNS]
+    return ["Model", *(HEADERS[c] for c in METRIC_COLUMNS)], [
+        [_fmt(r[c]) for c in cols] for _, r in frame.iterrows()
+    ]
+
+
+def _manifest_rows(run: SavedRun) -> list[tuple[str, str]]:
+    man = run.manifest
+    rows = [
+        ("created", str(man.get("created", "unknown"))),
+        ("git revision", str(man.get("git_revision") or "unknown (not a git checkout)")),
+        ("seed", str(man.get("seed", "unknown"))),
+        ("platform", str(man.get("platform", "unknown"))),
+    ]
+    wall = man.get("wall_time_s", run.results.get("wall_time_s"))
+    if isinstance(wall, int | float):
+        rows.append(("wall time", f"{wall:.1f} s"))
+    for pkg, ver in (man.get("versions") or {}).items():
+        rows.append((f"version: {pkg}", str(ver or "not installed")))
+    for model, alpha in (run.results.get("probe_alphas") or {}).items():
+        rows.append((f"probe α: {model}", _fmt(alpha, 4) if isinstance(alpha, float) else alpha))
+    return rows
+
+
+def _md_table(header: list[str], rows: list[list[str]], *, numeric_from: int | None = None) -> str:
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+
+    first = len(header) if numeric_from is None else numeric_from
+    rule = "|" + "---|" * first + "---:|" * (len(header) - first)
+    lines = ["| " + " | ".join(cell(h) for h in header) + " |", rule]
+    lines += ["| " + " | ".join(cell(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+def _title(run: SavedRun) -> str:
+    cfg = run.config
+    source, target = _names(run)
+    aligner = cfg.get("aligner", {}).get("name", "?")
+    encoder = cfg.get("encoder", {}).get("name", "?")
+    return (
+        f"{source} → {target}, aligner {aligner}, encoder {encoder}, "
+        f"seed {run.manifest.get('seed', '?')}"
+    )
+
+
+def _results_note(run: SavedRun) -> str:
+    n = len(run.recordings)
+    return (
+        f"RMSE and MAE on the target's test recordings, averaged over {n} recording"
+        f"{'s' if n != 1 else ''} (m/s for vx, vy; rad/s for wz)."
+    )
+
+
+def report_markdown(run: SavedRun, plots: list[RenderedPlot]) -> str:
+    """``report.md``: results, plots (linked PNGs under ``plots/``), config and manifest."""
+    parts = [
+        f"# Run report: {_title(run)}\n",
+        "## Results\n",
+        _results_note(run) + "\n",
+        markdown_table(run.table),
+    ]
+    if not run.per_recording.empty:
+        parts += [
+            "### Per recording\n",
+            _md_table(*_per_recording_rows(run.per_recording), numeric_from=2),
+        ]
+    parts.append("## Plots\n")
+    for p in plots:
+        parts += [
+            f"### {p.title}\n",
+            f"![{p.title}]({PLOTS_DIR}/{p.name}.png)\n",
+            f"{p.caption} ([SVG]({PLOTS_DIR}/{p.name}.svg))\n",
+        ]
+    parts += [
+        "## Config\n",
+        "```json\n" + json.dumps(run.config, indent=2) + "\n```\n",
+        "## Manifest\n",
+        _md_table(["field", "value"], [list(r) for r in _manifest_rows(run)]),
+    ]
+    return "\n".join(parts)
+
+
+def report_html(run: SavedRun, plots: list[RenderedPlot]) -> str:
+    """``report.html``: the same content as ``report.md``, with every image inlined."""
+    header, rows = _results_rows(run.table)
+    numeric = [False] + [True] * len(METRIC_COLUMNS)
+    body = [
+        f"<h1>Run report: {escape(_title(run))}</h1>",
+        "<h2>Results</h2>",
+        f"<p>{escape(_results_note(run))}</p>",
+        html.table(header, rows, numeric=numeric),
+    ]
+    if not run.per_recording.empty:
+        header, rows = _per_recording_rows(run.per_recording)
+        body += [
+            "<h3>Per recording</h3>",
+            html.table(header, rows, numeric=[False, False] + [True] * (len(header) - 2)),
+        ]
+    body.append("<h2>Plots</h2>")
+    for p in plots:
+        body += [f"<h3>{escape(p.title)}</h3>", html.figure(p.png, alt=p.title, caption=p.caption)]
+    body += [
+        "<h2>Config</h2>",
+        html.pre(json.dumps(run.config, indent=2)),
+        "<h2>Manifest</h2>",
+        html.table(["field", "value"], [list(r) for r in _manifest_rows(run)]),
+    ]
+    return html.page(f"dadyn run report: {_title(run)}", body)
+
+
+def render_run(
+    run: SavedRun, *, out: Path | None = None, smooth_s: float = DEFAULT_SMOOTH_S
+) -> list[Path]:
+    """Write the plots and both reports of ``run`` into ``out`` (its own folder by default).
+
+    Returns
+    -------
+    list[Path]
+        Every file written: the reports first, then the plots.
+    """
+    out = run.path if out is None else out
+    plots = render_plots(run, smooth_s=smooth_s)
+    plot_dir = out / PLOTS_DIR
+    plot_dir.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    for p in plots:
+        written.append(atomic_write_bytes(plot_dir / f"{p.name}.png", p.png, force=True))
+        written.append(atomic_write_bytes(plot_dir / f"{p.name}.svg", p.svg, force=True))
+    md = atomic_write_text(out / "report.md", report_markdown(run, plots), force=True)
+    page = atomic_write_text(out / "report.html", report_html(run, plots), force=True)
+    return [md, page, *written]
+
+
+def render_report(run_dir: Path | str, *, smooth_s: float = DEFAULT_SMOOTH_S) -> list[Path]:
+    """Re-render a run folder's plots and reports from its saved files.
+
+    Raises
+    ------
+    RunFolderError
+        The folder lacks (or cannot read) a file the report needs; the message names it.
+    """
+    return render_run(load_run(run_dir), smooth_s=smooth_s)
