@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 run: install
-	$(BIN)/dadyn plugins list
+	$(BIN)/dadyn run --source ucat --target microcat --aligner mmd --force
 
 test: install
 	$(BIN)/ruff check .

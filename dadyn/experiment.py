@@ -69,6 +69,12 @@ class ExperimentConfig(BaseModel):
     scaling: Literal["per-robot", "pooled"] = "per-robot"
     train: TrainConfig = TrainConfig()
     hidden: int = Field(default=128, gt=0, description="decoder and dynamics-head width")
+    label_scale: Literal["si", "fin-tip"] = Field(
+        default="si",
+        description="labels the heads learn: 'si' (m/s, rad/s, as the paper) or 'fin-tip': "
+        "each robot's velocities over its own fin-tip speed and 2πf "
+        "(dadyn.data.label_scale), rescaled for the target from its commands alone",
+    )
     seed: int = 0
 
 
@@ -172,7 +178,21 @@ def load_dataset(config: ExperimentConfig, cache_dir: Path | None = None) -> Tra
         scaling=config.scaling,
         source_name=config.source.name,
         target_name=config.target.name,
+        fin_lengths=(src.descriptor().mean_fin_length, tgt.descriptor().mean_fin_length),
     )
+
+
+def label_scales(config: ExperimentConfig, data: TransferDataset) -> tuple[np.ndarray, np.ndarray]:
+    """The (source, target) label divisors the heads train with (ones for SI labels)."""
+    if config.label_scale == "si":
+        return np.ones(3, np.float32), np.ones(3, np.float32)
+    scales = (data.source.fin_tip_scale, data.target.fin_tip_scale)
+    if scales[0] is None or scales[1] is None:
+        raise ValueError(
+            "label_scale='fin-tip' needs both robots' fin lengths: build the dataset with "
+            "build_dataset(..., fin_lengths=(source, target))"
+        )
+    return scales[0], scales[1]
 
 
 def run_experiment(
@@ -191,6 +211,8 @@ def run_experiment(
     src, tgt = data.source.splits, data.target.splits
     test = tgt["test"]
     train = config.train
+    scale_src, scale_tgt = label_scales(config, data)
+    divisor = {0: torch.from_numpy(scale_src), 1: torch.from_numpy(scale_tgt)}
 
     predictions: dict[str, dict[str, np.ndarray]] = {}
     weights: dict[str, dict[str, torch.Tensor]] = {}
@@ -212,9 +234,15 @@ def run_experiment(
         torch.manual_seed(config.seed + 1 + k)
         reg = CnnRegressor(n_features=data.n_features, window=config.window.length)
         histories[model_name], scaler = train_regressor(
-            reg, sets, train, seed=config.seed + 1 + k, reporter=reporter, stage=model_name
+            reg,
+            sets,
+            train,
+            seed=config.seed + 1 + k,
+            reporter=reporter,
+            stage=model_name,
+            label_scales=[divisor[ws.domain] for ws in sets],
         )
-        score(model_name, lambda ws, m=reg, s=scaler: predict_regressor(m, s, ws))
+        score(model_name, lambda ws, m=reg, s=scaler: predict_regressor(m, s, ws) * scale_tgt)
         weights[model_name] = reg.state_dict()
 
     torch.manual_seed(config.seed)
@@ -246,7 +274,7 @@ def run_experiment(
 
     def latents(ws: WindowSet) -> tuple[np.ndarray, np.ndarray]:
         lab = ws.labelled()
-        return encode(ae.encoder, lab), lab.y().numpy()
+        return encode(ae.encoder, lab), (lab.y() / divisor[ws.domain]).numpy()
 
     z_src, y_src = latents(src["train"])
     z_src_val, y_src_val = latents(src["val"])
@@ -262,8 +290,8 @@ def run_experiment(
     source_head = probes.create(config.probe.name, config.probe.params).fit(
         z_src, y_src, z_src_val, y_src_val
     )
-    score("AE joint head", lambda ws: joint.predict(encode(ae.encoder, ws)))
-    score("AE source head", lambda ws: source_head.predict(encode(ae.encoder, ws)))
+    score("AE joint head", lambda ws: joint.predict(encode(ae.encoder, ws)) * scale_tgt)
+    score("AE source head", lambda ws: source_head.predict(encode(ae.encoder, ws)) * scale_tgt)
 
     per_recording = pd.concat(scores, ignore_index=True)
     per_recording["model"] = pd.Categorical(per_recording["model"], categories=list(MODELS))
@@ -280,6 +308,13 @@ def run_experiment(
             "AE joint head": float(getattr(joint, "alpha", float("nan"))),
             "AE source head": float(getattr(source_head, "alpha", float("nan"))),
         },
-        dataset_summary=_summary(data),
+        dataset_summary={
+            **_summary(data),
+            "label_scale": {
+                "kind": config.label_scale,
+                "source": scale_src.tolist(),
+                "target": scale_tgt.tolist(),
+            },
+        },
         embeddings=_embeddings(ae.encoder, data, max_windows=2000, seed=config.seed),
     )

@@ -171,17 +171,23 @@ def train_regressor(
     seed: int,
     reporter: Reporter | None = None,
     stage: str = "regressor",
+    label_scales: list[torch.Tensor] | None = None,
 ) -> tuple[History, LabelScaler]:
     """Train a supervised baseline on the labelled windows of ``sets`` (MSE, standardised
-    labels); an epoch is one pass over all of them."""
+    labels); an epoch is one pass over all of them.
+
+    ``label_scales`` (one (3,) tensor per set) divides each set's labels first, e.g. to train
+    on dimensionless velocities; predictions are then in those units.
+    """
     reporter = reporter or NullReporter()
     gen = torch.Generator().manual_seed(seed)
     labelled = [s.labelled() for s in sets]
     if sum(len(s) for s in labelled) == 0:
         raise ValueError(f"{stage}: no labelled windows to train on")
+    scales = label_scales or [torch.ones(3) for _ in sets]
     owner = torch.cat([torch.full((len(s),), k) for k, s in enumerate(labelled)])
     local = torch.cat([torch.arange(len(s)) for s in labelled])
-    scaler = LabelScaler.fit(torch.cat([s.y() for s in labelled]))
+    scaler = LabelScaler.fit(torch.cat([s.y() / c for s, c in zip(labelled, scales, strict=True)]))
     opt = torch.optim.Adam(model.parameters(), lr=config.lr)
     n = len(owner)
     steps = math.ceil(n / config.batch_size)
@@ -198,7 +204,7 @@ def train_regressor(
                 sel = local[idx[owner[idx] == k]]
                 if len(sel):
                     xs.append(s.x(sel))
-                    ys.append(s.y(sel))
+                    ys.append(s.y(sel) / scales[k])
             loss = F.mse_loss(model(torch.cat(xs)), scaler.forward(torch.cat(ys)))
             _check("L_mse", loss, stage, epoch, step)
             opt.zero_grad(set_to_none=True)

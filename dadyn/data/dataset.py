@@ -16,6 +16,7 @@ import numpy as np
 from sklearn.preprocessing import StandardScaler
 
 from dadyn.data.features import action_slice, feature_names, features, labels
+from dadyn.data.label_scale import fin_tip_scale
 from dadyn.data.recording import Recording, Split
 from dadyn.data.schema import count_fins
 from dadyn.data.windows import WindowConfig, WindowSet, make_window_set
@@ -32,6 +33,9 @@ class DomainData:
     splits: dict[str, WindowSet]
     scaler: StandardScaler
     feature_names: list[str]
+    fin_tip_scale: np.ndarray | None = None
+    """(u_ref, u_ref, w_ref) from the training commands (:mod:`dadyn.data.label_scale`), when
+    the robot's fin length was given."""
 
 
 @dataclass
@@ -74,8 +78,13 @@ def build_dataset(
     scaling: Literal["per-robot", "pooled"] = "per-robot",
     source_name: str = "source",
     target_name: str = "target",
+    fin_lengths: tuple[float, float] | None = None,
 ) -> TransferDataset:
-    """Split, scale (fitted on training recordings only) and window both robots' recordings."""
+    """Split, scale (fitted on training recordings only) and window both robots' recordings.
+
+    With ``fin_lengths`` (source, target), each robot also gets its fin-tip label scale from
+    its training recordings' commands.
+    """
     window = window or WindowConfig()
     groups = {0: _by_split(source, source_name), 1: _by_split(target, target_name)}
     names = {0: source_name, 1: target_name}
@@ -124,5 +133,10 @@ def build_dataset(
             )
             for s in SPLITS
         }
-        domains[d] = DomainData(names[d], d, splits, scalers[d], f_src)
+        tip = (
+            fin_tip_scale(names[d], fin_lengths[d], groups[d]["train"])
+            if fin_lengths is not None
+            else None
+        )
+        domains[d] = DomainData(names[d], d, splits, scalers[d], f_src, tip)
     return TransferDataset(domains[0], domains[1], window)

@@ -1,0 +1,68 @@
+"""Fin-tip label scales: the dimensionless velocities the heads can learn."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+
+from dadyn.data.dataset import build_dataset
+from dadyn.data.label_scale import fin_tip_scale
+from dadyn.experiment import ExperimentConfig, label_scales, run_experiment
+from dadyn.train import TrainConfig
+
+
+def test_scale_against_a_direct_sum(toy_recordings) -> None:
+    recs = [r for r in toy_recordings[0] if r.meta.split == "train"]
+    total_u = total_w = 0.0
+    count = 0
+    for r in recs:
+        for _, row in r.table.iterrows():
+            amps = [row[f"fin{i}_amp"] for i in range(1, 5)]
+            total_u += 2 * math.pi * row["fin_freq"] * sum(amps) / 4 * 0.2
+            total_w += 2 * math.pi * row["fin_freq"]
+            count += 1
+    got = fin_tip_scale("ucat", 0.2, recs)
+    assert got[0] == pytest.approx(total_u / count, rel=1e-5)
+    assert got[1] == got[0]
+    assert got[2] == pytest.approx(total_w / count, rel=1e-5)
+
+
+def test_still_fins_have_no_scale(toy_recordings) -> None:
+    rec = toy_recordings[0][0]
+    still = rec.table.copy()
+    for i in range(1, 5):
+        still[f"fin{i}_amp"] = 0.0
+    with pytest.raises(ValueError, match="the fins never move"):
+        fin_tip_scale("ucat", 0.2, [type(rec)(meta=rec.meta, table=still)])
+
+
+def test_fin_tip_needs_fin_lengths(toy_data) -> None:
+    cfg = ExperimentConfig(label_scale="fin-tip")
+    with pytest.raises(ValueError, match=re.escape("label_scale='fin-tip' needs both robots'")):
+        label_scales(cfg, toy_data)
+
+
+def test_target_predictions_come_back_in_si(toy_recordings) -> None:
+    """Dividing the target's labels by one constant and multiplying the predictions back leaves
+    the target-only baseline unchanged (its labels are standardised anyway), so its scores must
+    match the SI run's: a missing or wrong rescale would show here."""
+    src, tgt = toy_recordings
+    data = build_dataset(src, tgt, fin_lengths=(0.2, 0.11))
+    fast = TrainConfig(epochs=2, batch_size=128)
+    si = run_experiment(ExperimentConfig(train=fast), data=data)
+    tip = run_experiment(ExperimentConfig(train=fast, label_scale="fin-tip"), data=data)
+    scale = label_scales(ExperimentConfig(label_scale="fin-tip"), data)[1]
+    assert scale[0] < 0.5
+    cols = [c for c in si.table.columns if c != "model"]
+    si_row = si.table.loc[si.table["model"] == "target-only", cols].to_numpy(float)
+    tip_row = tip.table.loc[tip.table["model"] == "target-only", cols].to_numpy(float)
+    assert np.allclose(si_row, tip_row, rtol=1e-3)
+    assert not np.allclose(
+        si.table.loc[si.table["model"] == "source-only", cols].to_numpy(float),
+        tip.table.loc[tip.table["model"] == "source-only", cols].to_numpy(float),
+        rtol=1e-2,
+    )
+    assert tip.dataset_summary["label_scale"]["target"] == pytest.approx(scale.tolist())
