@@ -22,9 +22,7 @@ def test_dadyn_run_two_epochs(benchmark, tmp_path: Path) -> None:
     out = tmp_path / "run"
 
     def run() -> None:
-        res = runner.invoke(
-            app, ["run", "--epochs", "2", "--out", str(out), "--force", "--quiet"]
-        )
+        res = runner.invoke(app, ["run", "--epochs", "2", "--out", str(out), "--force", "--quiet"])
         assert res.exit_code == 0, res.output
 
     benchmark.pedantic(run, rounds=1, iterations=1)

@@ -405,9 +405,15 @@ def run(
         cfg = resolve_config(build_model(ExperimentConfig, data, "invalid experiment config"))
     except (ConfigFileError, PluginError) as exc:
         raise fail(str(exc)) from None
+    from dadyn.folder_robot import resolve_robot, robot_label
+
+    try:
+        src_label = robot_label(cfg.source.name, resolve_robot(cfg.source.name, cfg.source.params))
+        tgt_label = robot_label(cfg.target.name, resolve_robot(cfg.target.name, cfg.target.params))
+    except (PluginError, ValueError) as exc:
+        raise fail(str(exc)) from None
     run_dir = out or Path("runs") / (
-        f"{cfg.source.name}-to-{cfg.target.name}-{cfg.aligner.name}-{cfg.encoder.name}"
-        f"-seed{cfg.seed}"
+        f"{src_label}-to-{tgt_label}-{cfg.aligner.name}-{cfg.encoder.name}-seed{cfg.seed}"
     )
     from dadyn.report.run_folder import RESULT_FILES
 
@@ -425,8 +431,7 @@ def run(
     console.print(
         rich_table(
             results.table,
-            title=f"{cfg.source.name} → {cfg.target.name} ({cfg.aligner.name}), "
-            f"target test recordings",
+            title=f"{src_label} → {tgt_label} ({cfg.aligner.name}), target test recordings",
         )
     )
     console.print(f"results in {run_dir}/ ({wall:.0f} s)", soft_wrap=True)
@@ -440,6 +445,11 @@ app.command("report")(report)
 from dadyn.cli_compare import compare  # noqa: E402
 
 app.command("compare")(compare)
+
+
+from dadyn.cli_import import import_app  # noqa: E402
+
+app.add_typer(import_app, name="import")
 
 
 def main() -> None:

@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from dadyn.data.dataset import TransferDataset, build_dataset
 from dadyn.data.windows import WindowConfig, WindowSet
 from dadyn.evaluate import average_over_recordings, evaluate_recordings
+from dadyn.folder_robot import validate_robot_params
 from dadyn.models.autoencoder import Autoencoder
 from dadyn.models.baseline import CnnRegressor
 from dadyn.plugin import build_kwargs
@@ -102,7 +103,10 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
     for key, group in _GROUPS.items():
         comp: Component = getattr(config, key)
         try:
-            cfg = registry(group).validate_params(comp.name, comp.params, loc=key)
+            if group == "robots":
+                cfg = validate_robot_params(comp.name, comp.params, loc=key)
+            else:
+                cfg = registry(group).validate_params(comp.name, comp.params, loc=key)
         except PluginConfigError as exc:
             errors += [ln.strip() for ln in str(exc).splitlines()[1:]]
             continue
@@ -168,16 +172,36 @@ def _embeddings(
 
 
 def load_dataset(config: ExperimentConfig, cache_dir: Path | None = None) -> TransferDataset:
-    """Both robots' recordings (simulated or read), split, scaled and windowed."""
-    src = registry("robots").create(config.source.name, config.source.params)
-    tgt = registry("robots").create(config.target.name, config.target.params)
+    """Both robots' recordings (simulated or read), split, scaled and windowed.
+
+    A robot is a plugin name or a data-folder robot's path (:mod:`dadyn.folder_robot`), which
+    is named by its descriptor. Robots whose fin or frequency columns differ are refused with
+    the columns to map, and where.
+    """
+    from dadyn.folder_robot import check_feature_sets, resolve_robot, robot_label
+
+    src = resolve_robot(config.source.name, config.source.params)
+    tgt = resolve_robot(config.target.name, config.target.params)
+    src_name = robot_label(config.source.name, src)
+    tgt_name = robot_label(config.target.name, tgt)
+    if src_name == tgt_name:
+        src_name, tgt_name = config.source.name, config.target.name
+    src_recs, tgt_recs = src.recordings(cache_dir), tgt.recordings(cache_dir)
+    check_feature_sets(
+        src_recs,
+        tgt_recs,
+        source_name=src_name,
+        target_name=tgt_name,
+        source_robot=src,
+        target_robot=tgt,
+    )
     return build_dataset(
-        src.recordings(cache_dir),
-        tgt.recordings(cache_dir),
+        src_recs,
+        tgt_recs,
         window=config.window,
         scaling=config.scaling,
-        source_name=config.source.name,
-        target_name=config.target.name,
+        source_name=src_name,
+        target_name=tgt_name,
         fin_lengths=(src.descriptor().mean_fin_length, tgt.descriptor().mean_fin_length),
     )
 

@@ -119,9 +119,11 @@ def train_autoencoder(
                 F.mse_loss(model.decoders[0](z[:n_s]), x[:n_s])
                 + F.mse_loss(model.decoders[1](z[n_s:]), x[n_s:])
             )
-            z_next = model.encoder(x_next)
             if config.detach_dyn_target:
-                z_next = z_next.detach()
+                with torch.no_grad():
+                    z_next = model.encoder(x_next)
+            else:
+                z_next = model.encoder(x_next)
             dyn = F.mse_loss(model.dynamics(z, a), z_next)
             progress = (epoch * steps + step) / max(total - 1, 1)
             align = aligner(z[:n_s], z[n_s:], progress=progress)

@@ -1,17 +1,21 @@
-"""The third-party example in docs/examples is found through its own entry point."""
+"""The third-party example in docs/examples is found through its own entry points, and passes
+its own conformance tests (the ones docs/plugins.md tells a plugin author to write)."""
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import subprocess
 import sys
 import tomllib
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
 from dadyn import registry as reg
+from dadyn.models.aligner import Aligner
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "docs" / "examples" / "dadyn_example_robot"
 
@@ -24,7 +28,17 @@ def example_installed(fake_dist) -> Path:
     sys.path.insert(0, str(EXAMPLE / "src"))
     yield root
     sys.path.remove(str(EXAMPLE / "src"))
-    sys.modules.pop("dadyn_example_robot", None)
+    for name in [m for m in sys.modules if m.split(".")[0] == "dadyn_example_robot"]:
+        sys.modules.pop(name)
+
+
+def _example_tests() -> ModuleType:
+    path = EXAMPLE / "tests" / "test_conformance.py"
+    spec = importlib.util.spec_from_file_location("example_conformance", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def test_example_is_listed_and_loads(example_installed: Path) -> None:
@@ -35,6 +49,37 @@ def test_example_is_listed_and_loads(example_installed: Path) -> None:
     assert d.name == "seabee" and d.n_fins == 4
     with pytest.raises(ValueError, match=re.escape("set robot.params.data_dir")):
         robot.recordings()
+    aligners = {i.name: i for i in reg.aligners.infos()}
+    assert aligners["moments"].target == "dadyn_example_robot.aligner:MomentAligner"
+    assert issubclass(reg.aligners.load("moments"), Aligner)
+
+
+def test_example_passes_its_own_conformance_tests(example_installed: Path, tmp_path: Path) -> None:
+    tests = _example_tests()
+    names = sorted(n for n in dir(tests) if n.startswith("test_"))
+    assert names == [
+        "test_the_aligner_conforms",
+        "test_the_robot_meets_the_plugin_contract",
+        "test_the_robot_reads_its_recordings",
+    ]
+    tests.test_the_robot_meets_the_plugin_contract()
+    tests.test_the_robot_reads_its_recordings(tmp_path)
+    tests.test_the_aligner_conforms()
+
+
+def test_the_conformance_check_catches_a_broken_aligner(example_installed: Path) -> None:
+    from dadyn_example_robot.aligner import MomentAligner
+
+    from dadyn.testing import check_aligner
+
+    class Detached(MomentAligner):
+        name = "detached"
+
+        def forward(self, z_source, z_target, *, progress=0.0):
+            return super().forward(z_source.detach(), z_target.detach())
+
+    with pytest.raises(AssertionError, match="sends no gradient"):
+        check_aligner(Detached)
 
 
 def test_example_in_cli_subprocess(example_installed: Path) -> None:
@@ -44,7 +89,7 @@ def test_example_in_cli_subprocess(example_installed: Path) -> None:
     )
     env["COLUMNS"] = "200"
     out = subprocess.run(
-        [sys.executable, "-m", "dadyn", "plugins", "list", "robots"],
+        [sys.executable, "-m", "dadyn", "plugins", "list"],
         env=env,
         capture_output=True,
         text=True,
@@ -54,3 +99,5 @@ def test_example_in_cli_subprocess(example_installed: Path) -> None:
     assert "dadyn-example-robot" in line
     assert "dadyn_example_robot:SeaBee" in line
     assert "ucat" in out and "microcat" in out
+    moments = next(ln for ln in out.splitlines() if " moments " in ln)
+    assert "dadyn_example_robot.aligner:MomentAligner" in moments

@@ -1,0 +1,627 @@
+"""The import pipeline: signals → checks → one fixed-rate grid → labels → canonical recording.
+
+:func:`import_log` reads a CSV, Parquet or bag with a mapping, writes the recording (atomic,
+no overwrite without ``force``), its sidecar (provenance: the source file and its SHA-256, the
+mapping and its SHA-256) and the import report ``<recording>.import.json``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+import pandas as pd
+
+from dadyn.atomic import atomic_write_text, exists_error
+from dadyn.data.io import sidecar_path, write_recording
+from dadyn.data.labels import labels_from_poses
+from dadyn.data.recording import Recording, RecordingMeta, Split
+from dadyn.data.schema import (
+    FIN_FREQ_COLUMN,
+    LABEL_COLUMNS,
+    POSE_COLUMNS,
+    SENSOR_COLUMNS,
+    count_fins,
+    fin_indices,
+    known_columns,
+)
+from dadyn.importers.checks import DEGREES_JUMP, degrees_problem, longest_run
+from dadyn.importers.errors import Issue, MappingError, SourceError
+from dadyn.importers.mapping import AccelerationSpec, ImportMapping, SourceKind, load_mapping
+from dadyn.importers.report import ColumnReport, ImportReport, report_path
+from dadyn.importers.resample import Counts, hold, linear, make_grid, place_frames
+from dadyn.importers.signals import Signal, SourceData, sha256_of
+
+if TYPE_CHECKING:
+    from dadyn.robot import RobotDescriptor
+
+__all__ = ["Assembled", "ImportResult", "InputKind", "assemble", "import_log", "read_source"]
+
+InputKind = Literal["csv", "parquet", "rosbag"]
+_WRAPPED = ("roll", "yaw")
+_CUT_WARN = 0.5
+_MIN_STUCK_SAMPLES = 10
+_MIN_TURN = 0.05
+_MIN_WINDOWS = 10
+_UNIT_RATIO = 10.0
+
+
+@dataclass(frozen=True)
+class ImportResult:
+    """What :func:`import_log` wrote."""
+
+    recording: Recording
+    path: Path
+    report: ImportReport
+    report_path: Path
+
+
+@dataclass
+class _Column:
+    values: np.ndarray
+    counts: Counts
+    signal: Signal | None
+    kind: str
+    source: str
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    return np.pi - np.mod(np.pi - x, 2.0 * np.pi)
+
+
+def _span_text(s: Signal) -> str:
+    t = s.time[np.isfinite(s.values)]
+    return f"{s.name} {t[0]:.3f}–{t[-1]:.3f} s" if t.size else f"{s.name} (no values)"
+
+
+def _check_signal(
+    s: Signal, mapping: ImportMapping, errors: list[Issue], warnings: list[str]
+) -> None:
+    """All-NaN and stuck sensors, and angles that look like degrees."""
+    finite = np.isfinite(s.values)
+    if s.kind in ("linear", "hold") and not finite.any():
+        errors.append(s.place.issue(f"all {s.values.size} values are missing (NaN)"))
+        return
+    if mapping.checks.degrees:
+        why = degrees_problem(s.name, s.values)
+        if why:
+            errors.append(s.place.issue(f"{s.name}: {why}: looks like degrees; {s.unit_hint}"))
+    if s.kind != "linear" or s.name not in SENSOR_COLUMNS:
+        return
+    values, times, rows = s.values[finite], s.time[finite], s.rows[finite]
+    start, length = longest_run(values)
+    if length == values.size and length >= _MIN_STUCK_SAMPLES:
+        errors.append(
+            s.place.issue(
+                f"{s.name} is stuck at {float(values[0]):.6g}: all {length} samples have this "
+                "one value (a dead sensor?); if the robot has no such sensor, map a constant "
+                f"([columns.{s.name}] value = ...)"
+            )
+        )
+    elif length > 1:
+        seconds = float(times[start + length - 1] - times[start])
+        if seconds >= mapping.checks.stuck_seconds:
+            where = s.place.rows(int(rows[start]), int(rows[start + length - 1]))
+            warnings.append(
+                f"{s.place.what}: {s.name} is stuck at {float(values[start]):.6g} for "
+                f"{seconds:.3g} s at {where}"
+            )
+
+
+def _yaw_against_gyro(columns: dict[str, _Column], rate: float) -> Issue | None:
+    """Compare yaw's change over 1 s windows with the integral of gyro_z over them.
+
+    Yaw in degrees changes 57× faster than gyro_z integrates (a gyro in deg/s, 57× slower);
+    windows where the robot turns by less than 0.05 rad, or yaw wraps, are left out.
+    """
+    yaw, gz = columns.get("yaw"), columns.get("gyro_z")
+    if yaw is None or gz is None or yaw.signal is None or gz.signal is None:
+        return None
+    if yaw.kind == "constant" or gz.kind == "constant":
+        return None
+    width = max(round(rate), 1)
+    if yaw.values.size <= width:
+        return None
+    turned = np.cumsum(gz.values) / rate
+    d_gyro = turned[width:] - turned[:-width]
+    d_yaw = yaw.values[width:] - yaw.values[:-width]
+    steps = np.abs(np.diff(yaw.values))
+    wraps = np.convolve(steps > DEGREES_JUMP, np.ones(width), mode="valid")[: d_yaw.size] > 0
+    ok = (np.abs(d_gyro) > _MIN_TURN) & ~wraps & np.isfinite(d_yaw)
+    if ok.sum() < _MIN_WINDOWS:
+        return None
+    ratio = float(np.median(np.abs(d_yaw[ok]) / np.abs(d_gyro[ok])))
+    if ratio > _UNIT_RATIO:
+        s, unit = yaw.signal, "deg"
+        what = f"yaw turns {ratio:.3g}× faster than gyro_z integrates"
+    elif ratio < 1.0 / _UNIT_RATIO:
+        s, unit = gz.signal, "deg/s"
+        what = f"gyro_z integrates {1.0 / ratio:.3g}× faster than yaw turns"
+    else:
+        return None
+    hint = f"; {s.unit_hint.replace('deg', unit)}" if s.unit_hint else ""
+    words = "degrees" if unit == "deg" else "degrees per second"
+    return s.place.issue(f"{what}: {s.name} looks like {words}{hint}")
+
+
+def _gap_issue(s: Signal, gap_a: int, gap_b: int, seconds: float) -> Issue:
+    t = s.time
+    if gap_b - gap_a > 1:
+        first, last = int(s.rows[gap_a + 1]), int(s.rows[gap_b - 1])
+        return s.place.issue(
+            f"{gap_b - gap_a - 1} missing values in a row (t = {t[gap_a + 1]:.3f}–"
+            f"{t[gap_b - 1]:.3f} s): a gap of {seconds:.3g} s, longer than max_gap = "
+            f"{s.max_gap:g} s; raise max_gap to bridge it, or cut the log there",
+            first,
+            last,
+        )
+    a, b = int(s.rows[gap_a]), int(s.rows[gap_b])
+    return s.timebase.issue(
+        f"time jumps from {t[gap_a]:.3f} to {t[gap_b]:.3f} s between "
+        f"{s.timebase.rows(a)} and {s.timebase.rows(b)}: a gap of {seconds:.3g} s, longer than "
+        f"max_gap = {s.max_gap:g} s; raise max_gap to bridge it, or cut the log there"
+    )
+
+
+def _span(signals: list[Signal], rate: float, source: str) -> tuple[float, float]:
+    timed = [s for s in signals if s.kind in ("linear", "hold") and np.isfinite(s.values).any()]
+    firsts = {s.name: float(s.time[np.isfinite(s.values)][0]) for s in timed}
+    lasts = {s.name: float(s.time[np.isfinite(s.values)][-1]) for s in timed if s.kind == "linear"}
+    if not lasts:
+        raise SourceError(
+            Issue(source, None, "no sensor comes from the log (all are constants): nothing to time")
+        )
+    start, end = max(firsts.values()), min(lasts.values())
+    if end - start < 1.0 / rate:
+        spans = ", ".join(_span_text(s) for s in timed)
+        raise SourceError(
+            Issue(source, None, f"the mapped signals do not overlap in time: {spans}")
+        )
+    return start, end
+
+
+def _cut_warnings(signals: list[Signal], start: float, end: float) -> list[str]:
+    timed = [s for s in signals if s.kind == "linear" and np.isfinite(s.values).any()]
+    out = []
+    first = min(float(s.time[np.isfinite(s.values)][0]) for s in timed)
+    last = max(float(s.time[np.isfinite(s.values)][-1]) for s in timed)
+    if start - first > _CUT_WARN:
+        who = max(
+            (s for s in signals if s.kind in ("linear", "hold") and np.isfinite(s.values).any()),
+            key=lambda s: s.time[np.isfinite(s.values)][0],
+        )
+        out.append(
+            f"the recording starts at t = {start:.3f} s, when {who.name} ({who.source}) starts: "
+            f"the first {start - first:.3g} s of the other signals are cut"
+        )
+    if last - end > _CUT_WARN:
+        who = min(timed, key=lambda s: s.time[np.isfinite(s.values)][-1])
+        out.append(
+            f"the recording ends at t = {end:.3f} s, when {who.name} ({who.source}) ends: "
+            f"the last {last - end:.3g} s of the other signals are cut"
+        )
+    return out
+
+
+def _heading_frame(table: dict[str, np.ndarray], accel: AccelerationSpec) -> None:
+    fx, fy, fz = table["acc_x"], table["acc_y"], table["acc_z"]
+    if accel.frame == "body":
+        cr, sr = np.cos(table["roll"]), np.sin(table["roll"])
+        cp, sp = np.cos(table["pitch"]), np.sin(table["pitch"])
+        fx, fy, fz = (
+            cp * fx + sp * sr * fy + sp * cr * fz,
+            cr * fy - sr * fz,
+            -sp * fx + cp * sr * fy + cp * cr * fz,
+        )
+    if accel.gravity == "included":
+        fz = fz - accel.g
+    table["acc_x"], table["acc_y"], table["acc_z"] = fx, fy, fz
+
+
+def _labels(
+    by_name: dict[str, Signal],
+    columns: dict[str, _Column],
+    time: np.ndarray,
+    mapping: ImportMapping,
+    data: SourceData,
+    errors: list[Issue],
+    warnings: list[str],
+) -> None:
+    spec = mapping.labels
+    source = str(data.path)
+    mapped = [by_name[c] for c in LABEL_COLUMNS if c in by_name]
+    have_poses = all(c in columns for c in POSE_COLUMNS)
+    where = ", ".join(s.place.what for s in mapped)
+    if mapped and not any(np.isfinite(s.values).any() for s in mapped):
+        if have_poses and spec.from_poses:
+            warnings.append(f"{where}: the labels are all NaN; derived from the poses instead")
+            for c in LABEL_COLUMNS:
+                columns.pop(c, None)
+        else:
+            advice = (
+                "map pose_x, pose_y and pose_yaw to derive them"
+                if not have_poses
+                else "set [labels] from_poses = true to derive them from the poses"
+            )
+            message = (
+                f"the labels are all NaN; {advice}, or set [labels] required = false to import "
+                "without labels"
+            )
+            if spec.required:
+                errors.append(Issue(source, where, message))
+            else:
+                warnings.append(f"{where}: the labels are all NaN")
+            return
+    elif mapped:
+        return
+    if not (have_poses and spec.from_poses):
+        message = (
+            "no labels: map vx, vy and wz, or pose_x, pose_y and pose_yaw (labels are derived "
+            "from poses)"
+        )
+        if spec.required:
+            errors.append(Issue(source, None, f"{message}, or set [labels] required = false"))
+        else:
+            warnings.append(message)
+        return
+    frames = int(np.isfinite(columns["pose_x"].values).sum())
+    try:
+        derived = labels_from_poses(
+            time,
+            columns["pose_x"].values,
+            columns["pose_y"].values,
+            columns["pose_yaw"].values,
+            median_window=spec.median_window,
+            smoothing_window=spec.smoothing_window,
+            max_gap=spec.max_gap,
+            outlier_threshold=spec.outlier_threshold,
+        )
+    except ValueError as exc:
+        errors.append(Issue(source, "labels from poses", str(exc)))
+        return
+    if derived.isna().all().all():
+        message = (
+            f"the labels derived from the poses are all NaN: {frames} frames on "
+            f"{time.size} rows are too few or too sparse (gaps over [labels] max_gap = "
+            f"{spec.max_gap:g} s are not bridged)"
+        )
+        if spec.required:
+            errors.append(Issue(source, "labels from poses", message))
+            return
+        warnings.append(message)
+    for c in LABEL_COLUMNS:
+        values = derived[c].to_numpy()
+        n_nan = int(np.isnan(values).sum())
+        counts = Counts(interpolated=values.size - n_nan, nan=n_nan)
+        columns[c] = _Column(values, counts, None, "derived", "pose_x, pose_y, pose_yaw")
+
+
+@dataclass(frozen=True)
+class Assembled:
+    """A canonical table and how it was made."""
+
+    table: pd.DataFrame
+    columns: list[ColumnReport]
+    warnings: list[str]
+    start: float
+    """Source time [s since the source's origin] of the table's first row."""
+
+
+def assemble(data: SourceData, mapping: ImportMapping, accel: AccelerationSpec) -> Assembled:
+    """Check, resample and complete a source's signals into a canonical table.
+
+    Returns
+    -------
+    Assembled
+        The canonical table (time from 0 at the mapping's rate), one report row per column,
+        the warnings (the reader's first) and the source time of the first row.
+
+    Raises
+    ------
+    SourceError
+        Every problem found: all-NaN or stuck sensors, angles that look like degrees, gaps
+        longer than ``max_gap``, signals that do not overlap, labels that cannot be had.
+    """
+    errors: list[Issue] = []
+    warnings = list(data.warnings)
+    rate = mapping.sample_rate
+    by_name = {s.name: s for s in data.signals}
+    for s in data.signals:
+        if s.kind != "constant":
+            _check_signal(s, mapping, errors, warnings)
+    if errors:
+        raise SourceError(errors)
+    start, end = _span(data.signals, rate, str(data.path))
+    warnings += _cut_warnings(data.signals, start, end)
+    grid = make_grid(start, end, rate)
+    for s in data.signals:
+        slow = _rate_in(s) if s.kind == "linear" else None
+        if slow is not None and slow < 0.95 * rate:
+            warnings.append(
+                f"{s.place.what}: {s.name} is sampled at {slow:.4g} Hz, below the output rate "
+                f"{rate:g} Hz: upsampled by linear interpolation"
+            )
+    columns: dict[str, _Column] = {}
+    for s in data.signals:
+        if s.kind == "constant":
+            values = np.full(grid.size, s.constant)
+            columns[s.name] = _Column(values, Counts(exact=grid.size), s, "constant", s.source)
+        elif s.kind in ("linear", "labels"):
+            values = s.values
+            wrapped = s.name in _WRAPPED and np.nanmax(np.abs(values)) <= math.pi + 1e-6
+            if s.name in _WRAPPED:
+                finite = np.isfinite(values)
+                values = values.copy()
+                values[finite] = np.unwrap(values[finite])
+            label = s.kind == "labels"
+            out, counts, gaps = linear(
+                s.time,
+                values,
+                grid,
+                max_gap=mapping.labels.max_gap if label else s.max_gap,
+                rate=rate,
+                anti_alias=mapping.anti_alias,
+                nan_over_gaps=label,
+            )
+            if not label:
+                tol = 1e-9
+                errors += [
+                    _gap_issue(s, g.a, g.b, g.seconds)
+                    for g in gaps
+                    if s.time[g.b] > start + tol and s.time[g.a] < end - tol
+                ]
+            columns[s.name] = _Column(_wrap(out) if wrapped else out, counts, s, s.kind, s.source)
+        elif s.kind == "hold":
+            out, counts = hold(s.time, s.values, grid)
+            columns[s.name] = _Column(out, counts, s, "hold", s.source)
+    poses = [by_name[c] for c in POSE_COLUMNS if c in by_name]
+    if poses and any(p.time is not poses[0].time for p in poses):
+        raise SourceError(
+            Issue(
+                str(data.path),
+                ", ".join(p.place.what for p in poses),
+                "pose_x, pose_y and pose_yaw must come from one time base (one file or topic)",
+            )
+        )
+    if poses:
+        frames = np.column_stack([p.values for p in poses])
+        placed, counts, _ = place_frames(poses[0].time, frames, grid, rate)
+        for j, p in enumerate(poses):
+            columns[p.name] = _Column(placed[:, j], counts, p, "frames", p.source)
+    if mapping.checks.degrees and (issue := _yaw_against_gyro(columns, rate)) is not None:
+        errors.append(issue)
+    if errors:
+        raise SourceError(errors)
+    time = grid - grid[0]
+    _labels(by_name, columns, time, mapping, data, errors, warnings)
+    if errors:
+        raise SourceError(errors)
+
+    values = {name: col.values for name, col in columns.items()}
+    _heading_frame(values, accel)
+    n_fins = max(fin_indices(values) or [1])
+    order = [c for c in known_columns(n_fins, per_fin_freq=FIN_FREQ_COLUMN not in values)]
+    table = pd.DataFrame({"time": time, **{c: values[c] for c in order if c in values}})
+    reports = [_column_report(name, columns[name]) for name in order if name in columns]
+    return Assembled(table, reports, warnings, float(grid[0]))
+
+
+def _rate_in(s: Signal) -> float | None:
+    t = s.time[np.isfinite(s.values)]
+    steps = np.diff(t)
+    steps = steps[steps > 0]
+    return float(1.0 / np.median(steps)) if steps.size else None
+
+
+def _column_report(name: str, col: _Column) -> ColumnReport:
+    s, c = col.signal, col.counts
+    constant = col.kind in ("constant", "derived") or s is None
+    return ColumnReport(
+        column=name,
+        source=col.source,
+        kind=col.kind,  # type: ignore[arg-type]
+        rate_in=None if constant else _rate_in(s),
+        samples_in=0 if constant else s.samples_in,
+        missing_in=0 if constant else int(np.isnan(s.values).sum()),
+        dropped=0 if constant else s.dropped_in + c.dropped,
+        exact=c.exact,
+        interpolated=c.interpolated,
+        filled=c.filled,
+        nan_out=c.nan,
+    )
+
+
+def read_source(kind: InputKind, path: Path, mapping: ImportMapping) -> SourceData:
+    """Read ``path`` as ``kind`` into signals (see :mod:`~dadyn.importers.tabular` and
+    :mod:`~dadyn.importers.rosbag`)."""
+    if kind == "rosbag":
+        from dadyn.importers.rosbag import read_rosbag
+
+        return read_rosbag(path, mapping)
+    from dadyn.importers.tabular import read_tabular
+
+    return read_tabular(path, kind, mapping)
+
+
+def _acceleration(mapping: ImportMapping, kind: InputKind) -> AccelerationSpec:
+    bag = mapping.rosbag
+    if kind == "rosbag" and bag is not None and bag.imu is not None:
+        return AccelerationSpec(gravity=bag.imu.gravity, frame="body", g=bag.imu.g)
+    return mapping.acceleration
+
+
+def _check_descriptor(
+    mapping: ImportMapping,
+    kind: SourceKind,
+    descriptor: RobotDescriptor,
+    where: str,
+    source: str,
+) -> None:
+    issues = []
+    if abs(mapping.sample_rate / descriptor.sample_rate - 1.0) > 0.01:
+        issues.append(
+            Issue(
+                source,
+                "sample_rate",
+                f"{mapping.sample_rate:g} Hz, robot {descriptor.name!r} ({where}) records at "
+                f"{descriptor.sample_rate:g} Hz",
+            )
+        )
+    n = count_fins(mapping.outputs(kind))
+    if n != descriptor.n_fins:
+        issues.append(
+            Issue(
+                source,
+                None,
+                f"the mapping gives {n} fin(s), robot {descriptor.name!r} ({where}) has "
+                f"{descriptor.n_fins}",
+            )
+        )
+    if issues:
+        raise MappingError(issues)
+
+
+def _robot(
+    robot: str | None, mapping: ImportMapping, out_dir: Path, source: str
+) -> tuple[str, RobotDescriptor | None, str]:
+    """The robot name for the sidecar, its descriptor if known, and where it comes from."""
+    from dadyn.folder_robot import ROBOT_FILE, load_robot_file
+    from dadyn.registry import PluginError, registry
+
+    toml = out_dir / ROBOT_FILE
+    if toml.is_file():
+        descriptor, _ = load_robot_file(toml)
+        for given, flag in ((robot, "--robot"), (mapping.robot, "the mapping's robot")):
+            if given is not None and given != descriptor.name:
+                raise MappingError(
+                    Issue(
+                        source,
+                        "robot",
+                        f"{flag} is {given!r}, but {toml} describes robot {descriptor.name!r}",
+                    )
+                )
+        return descriptor.name, descriptor, str(toml)
+    name = robot or mapping.robot or out_dir.resolve().name
+    if name in registry("robots").names():
+        try:
+            return name, registry("robots").create(name).descriptor(), "plugin"
+        except PluginError:
+            return name, None, ""
+    return name, None, ""
+
+
+def import_log(
+    kind: InputKind,
+    source: Path | str,
+    mapping: Path | str,
+    out_dir: Path | str,
+    *,
+    robot: str | None = None,
+    recording_id: str | None = None,
+    split: Split | None = None,
+    force: bool = False,
+    table_format: Literal["parquet", "csv"] = "parquet",
+) -> ImportResult:
+    """Import one log as a canonical recording in ``out_dir``.
+
+    Parameters
+    ----------
+    kind
+        ``"csv"``, ``"parquet"`` or ``"rosbag"`` (ROS 1 ``.bag`` file or ROS 2 bag folder).
+    source
+        The log.
+    mapping
+        The mapping TOML file.
+    out_dir
+        Where the recording goes; a data-folder robot's folder when it holds ``robot.toml``
+        (its name is then the robot's, and fin count and sample rate are checked against it).
+    robot
+        Robot name for the sidecar (default: ``robot.toml``'s, the mapping's, or the folder's
+        name).
+    recording_id
+        Default: the log's file name without suffix.
+    split
+        Split hint (default: the mapping's).
+    force
+        Replace an existing recording, sidecar and report.
+    table_format
+        Format of the recording table.
+
+    Raises
+    ------
+    MappingError, SourceError
+        A bad mapping, or a log that cannot become a recording; every problem listed.
+    FileExistsError
+        The recording, sidecar or report exists and ``force`` is false.
+    """
+    source, mapping_path, out_dir = Path(source), Path(mapping), Path(out_dir)
+    mapping_kind: SourceKind = "rosbag" if kind == "rosbag" else "tabular"
+    spec = load_mapping(mapping_path, mapping_kind)
+    name, descriptor, where = _robot(robot, spec, out_dir, str(mapping_path))
+    if descriptor is not None:
+        _check_descriptor(spec, mapping_kind, descriptor, where, str(mapping_path))
+    rid = recording_id or (source.name if source.is_dir() else source.stem)
+    if not rid.strip() or "/" in rid or "\\" in rid or rid.startswith("."):
+        raise SourceError(
+            Issue(str(source), None, f"recording id {rid!r} cannot be a file name; pass one")
+        )
+    target = out_dir / f"{rid}.{table_format}"
+    report_file = report_path(target)
+    if not force:
+        taken = [p for p in (target, sidecar_path(target), report_file) if p.exists()]
+        if taken:
+            raise exists_error(*taken)
+
+    data = read_source(kind, source, spec)
+    made = assemble(data, spec, _acceleration(spec, kind))
+    table, warnings = made.table, made.warnings
+    split = split or spec.split
+    if split is None:
+        warnings.append("no split hint: pass --split train|val|test (dadyn run needs one)")
+    sha = sha256_of(source)
+    from dadyn import __version__
+
+    provenance: dict[str, Any] = {
+        "importer": f"dadyn.importers ({kind})",
+        "dadyn_version": __version__,
+        "source": str(source.resolve()),
+        "source_format": data.format,
+        "source_sha256": sha,
+        "mapping": str(mapping_path.resolve()),
+        "mapping_sha256": sha256_of(mapping_path),
+        "time_origin": data.time_origin + made.start,
+    }
+    if data.origin_ns is not None:
+        provenance["time_origin_ns"] = data.origin_ns + round(made.start * 1e9)
+    meta = RecordingMeta(
+        robot=name,
+        recording_id=rid,
+        sample_rate=spec.sample_rate,
+        split=split,
+        provenance=provenance,
+    )
+    recording = Recording(meta=meta, table=table)
+    write_recording(recording, target, force=force)
+    report = ImportReport(
+        source=str(source),
+        source_format=data.format,  # type: ignore[arg-type]
+        source_sha256=sha,
+        mapping=str(mapping_path),
+        recording=str(target),
+        recording_id=rid,
+        robot=name,
+        split=split,
+        sample_rate=spec.sample_rate,
+        rows_in=data.rows_in,
+        rows_out=len(table),
+        duration_in=data.duration_in,
+        duration_out=float(table["time"].iloc[-1]),
+        dropped_rows=data.dropped_rows,
+        columns=made.columns,
+        warnings=warnings,
+    )
+    atomic_write_text(report_file, report.model_dump_json(indent=2) + "\n", force=force)
+    return ImportResult(recording, target, report, report_file)

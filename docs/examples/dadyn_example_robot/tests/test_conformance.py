@@ -1,0 +1,56 @@
+"""SeaBee's and the moments aligner's own tests, as a plugin author writes them.
+
+Run with ``pytest tests`` once the package is installed (``pip install -e .``): the plugins are
+found through the entry points in ``pyproject.toml``, exactly as dadyn finds them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from dadyn_example_robot import SEABEE, SeaBee
+from dadyn_example_robot.aligner import MomentAligner
+
+from dadyn import registry
+from dadyn.data.io import write_recording
+from dadyn.data.recording import Recording, RecordingMeta
+from dadyn.data.schema import SENSOR_COLUMNS, fin_columns
+from dadyn.plugin import contract_problems
+from dadyn.robot import Robot
+from dadyn.testing import check_aligner, check_config, check_contract
+
+
+def _recording(recording_id: str, split: str, n: int = 200) -> Recording:
+    """A canonical SeaBee recording: 50 Hz, four fins, labels."""
+    rng = np.random.default_rng(0)
+    table = pd.DataFrame({"time": np.arange(n) / SEABEE.sample_rate})
+    for column in [*SENSOR_COLUMNS[1:], *fin_columns(SEABEE.n_fins), "vx", "vy", "wz"]:
+        table[column] = rng.normal(size=n)
+    meta = RecordingMeta(
+        robot="seabee", recording_id=recording_id, sample_rate=SEABEE.sample_rate, split=split
+    )
+    return Recording(meta=meta, table=table)
+
+
+def test_the_robot_meets_the_plugin_contract() -> None:
+    assert contract_problems(SeaBee) == []
+    check_contract(SeaBee, Robot)
+    check_config(SeaBee)
+    robot = registry.robots.create("seabee")
+    assert robot.descriptor() == SEABEE
+
+
+def test_the_robot_reads_its_recordings(tmp_path: Path) -> None:
+    for rid, split in (("train-0", "train"), ("val-0", "val"), ("test-0", "test")):
+        write_recording(_recording(rid, split), tmp_path / f"{rid}.parquet")
+    robot = registry.robots.create("seabee", {"data_dir": str(tmp_path)})
+    recordings = robot.recordings()
+    assert [r.recording_id for r in recordings] == ["test-0", "train-0", "val-0"]
+    assert {r.meta.split for r in recordings} == {"train", "val", "test"}
+
+
+def test_the_aligner_conforms() -> None:
+    check_aligner(MomentAligner)
+    check_aligner(registry.aligners.load("moments"), MomentAligner.Config(spread_weight=0.0))

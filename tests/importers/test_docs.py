@@ -1,0 +1,34 @@
+"""The mappings and the robot.toml fragment in docs/importing.md are valid as written."""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+
+from dadyn.folder_robot import _features
+from dadyn.importers.mapping import parse_mapping
+
+DOC = Path(__file__).resolve().parents[2] / "docs" / "importing.md"
+BLOCKS = re.findall(r"```toml\n(.*?)```", DOC.read_text(encoding="utf-8"), flags=re.S)
+
+
+def test_the_csv_mapping_is_valid() -> None:
+    mapping = parse_mapping(BLOCKS[0], source="importing.md", kind="tabular")
+    assert mapping.columns["pressure"].water_density == 1025.0
+    assert mapping.acceleration.frame == "body"
+
+
+def test_the_bag_mappings_are_valid() -> None:
+    mapping = parse_mapping(BLOCKS[1], source="importing.md", kind="rosbag")
+    assert mapping.rosbag is not None and mapping.rosbag.fins is not None
+    assert mapping.outputs("rosbag")["wz"] == "columns.wz"
+    custom = BLOCKS[1].split("[rosbag.fins]")[0] + BLOCKS[2]
+    parsed = parse_mapping(custom, source="importing.md", kind="rosbag")
+    assert parsed.rosbag is not None
+    assert list(parsed.rosbag.types) == ["lab_msgs/msg/FinCommand"]
+
+
+def test_the_features_table_parses() -> None:
+    features, issues = _features(tomllib.loads(BLOCKS[-1])["features"], "robot.toml")
+    assert issues == [] and features["fin3_amp"] == "fin1_amp" and features["fin4_amp"] == 0.0
