@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Self
 
 import numpy as np
 from pydantic import Field
+from scipy.linalg import LinAlgWarning
 from sklearn.linear_model import Ridge
 from sklearn.metrics import mean_squared_error
 from sklearn.pipeline import Pipeline, make_pipeline
@@ -43,7 +45,11 @@ class LinearProbe(Probe):
         y_scale = y.std(axis=0) + 1e-12
         best: tuple[float, Pipeline] | None = None
         for alpha in self.config.alphas:
-            model = make_pipeline(StandardScaler(), Ridge(alpha=alpha)).fit(z, y)
+            with warnings.catch_warnings():
+                # The grid tries tiny penalties on purpose: the ill-conditioning scipy warns of
+                # there is what the validation score then rules out.
+                warnings.simplefilter("ignore", LinAlgWarning)
+                model = make_pipeline(StandardScaler(), Ridge(alpha=alpha)).fit(z, y)
             mse = mean_squared_error(y_val / y_scale, model.predict(z_val) / y_scale)
             self.val_mse[alpha] = float(mse)
             if best is None or mse < self.val_mse[best[0]]:
