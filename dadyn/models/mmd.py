@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
 import torch
 from pydantic import Field, model_validator
 
@@ -21,15 +22,21 @@ def squared_distances(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
 def median_bandwidth(x: torch.Tensor, y: torch.Tensor) -> float:
     """Median heuristic: σ = median pairwise Euclidean distance of the pooled sample.
 
-    Computed without gradient; pairs of a point with itself are left out.
+    Computed without gradient over the distinct pairs (i < j); for an even count, the mean of
+    the two middle values, as numpy's median (found by one partial sort of the squared
+    distances: the square root keeps their order).
     """
     with torch.no_grad():
         z = torch.cat([x, y]).detach()
-        d2 = squared_distances(z, z)
         n = z.shape[0]
-        off = d2[~torch.eye(n, dtype=torch.bool, device=z.device)]
-        d = off.sqrt()
-        sigma = (d.quantile(0.5) if d.numel() <= 2**24 else d.median()).item()
+        i, j = torch.triu_indices(n, n, offset=1, device=z.device)
+        d2 = squared_distances(z, z)[i, j].double().cpu().numpy()
+    m = d2.size
+    if m == 0:
+        return 1.0
+    mid = [(m - 1) // 2, m // 2]
+    part = np.partition(d2, mid)
+    sigma = float(np.sqrt(part[mid]).mean())
     return sigma if sigma > 0 else 1.0
 
 
