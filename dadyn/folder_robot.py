@@ -32,7 +32,7 @@ from dadyn.data.schema import FIN_FREQ_COLUMN, column_role, known_columns, parse
 from dadyn.data.validate import RecordingError, validate_table
 from dadyn.importers.errors import Issue, validation_issues
 from dadyn.plugin import PluginConfig
-from dadyn.registry import PluginConfigError, PluginError, registry
+from dadyn.registry import PluginConfigError, PluginError, param_error_lines, registry
 from dadyn.robot import Robot, RobotDescriptor
 
 __all__ = [
@@ -294,11 +294,7 @@ def validate_robot_params(
     try:
         config = FolderRobotConfig.model_validate(dict(params or {}))
     except ValidationError as exc:
-        lines = [
-            f"{loc}.params.{'.'.join(str(p) for p in err['loc'])}: {err['msg']}"
-            + (f" (got {err['input']!r})" if err["type"] != "missing" else "")
-            for err in exc.errors()
-        ]
+        lines = param_error_lines(exc, loc)
         raise PluginConfigError(
             f"invalid parameters for robot folder {ref!r}:\n  " + "\n  ".join(lines)
         ) from exc

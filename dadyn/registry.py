@@ -76,6 +76,15 @@ class PluginStatus:
     error: str = ""
 
 
+def param_error_lines(exc: ValidationError, loc: str) -> list[str]:
+    """One ``<loc>.params.<field>: <message> (got <value>)`` line per pydantic error."""
+    return [
+        f"{loc}.params.{'.'.join(str(p) for p in err['loc'])}: {err['msg']}"
+        + (f" (got {err['input']!r})" if err["type"] != "missing" else "")
+        for err in exc.errors()
+    ]
+
+
 def autoload_enabled() -> bool:
     """Whether entry points are discovered (``DADYN_DISABLE_PLUGIN_AUTOLOAD`` unset or 0)."""
     return os.environ.get(AUTOLOAD_ENV, "").strip().lower() in ("", "0", "false", "no")
@@ -259,11 +268,7 @@ class Registry:
         try:
             return cls.Config.model_validate(dict(params or {}))
         except ValidationError as exc:
-            lines = [
-                f"{loc}.params.{'.'.join(str(p) for p in err['loc'])}: {err['msg']}"
-                + (f" (got {err['input']!r})" if err["type"] != "missing" else "")
-                for err in exc.errors()
-            ]
+            lines = param_error_lines(exc, loc)
             raise PluginConfigError(
                 f"invalid parameters for {self.kind} plugin {name!r}:\n  " + "\n  ".join(lines)
             ) from exc

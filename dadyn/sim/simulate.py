@@ -19,7 +19,13 @@ import pandas as pd
 
 from dadyn.data.labels import labels_from_poses
 from dadyn.data.recording import Recording, RecordingMeta, Split
-from dadyn.data.schema import fin_columns
+from dadyn.data.schema import (
+    DIAGNOSTIC_COLUMNS,
+    LABEL_COLUMNS,
+    POSE_COLUMNS,
+    SENSOR_COLUMNS,
+    fin_columns,
+)
 from dadyn.robot import G0, RobotDescriptor
 from dadyn.sim.body import BodyModel, body_model
 from dadyn.sim.integrate import N_RIGID, KernelModel, kernel_model, simulate_kernel, step_counts
@@ -151,27 +157,11 @@ def simulate_motion(
 def canonical_columns(n_fins: int) -> list[str]:
     """The columns of a simulated recording, in order."""
     return [
-        "time",
-        "pressure",
-        "roll",
-        "pitch",
-        "yaw",
-        "gyro_x",
-        "gyro_y",
-        "gyro_z",
-        "acc_x",
-        "acc_y",
-        "acc_z",
+        *SENSOR_COLUMNS,
         *fin_columns(n_fins),
-        "vx",
-        "vy",
-        "wz",
-        "pose_x",
-        "pose_y",
-        "pose_yaw",
-        "true_vx",
-        "true_vy",
-        "true_wz",
+        *LABEL_COLUMNS,
+        *POSE_COLUMNS,
+        *DIAGNOSTIC_COLUMNS,
     ]
 
 
