@@ -2,12 +2,13 @@
 
 Run: ``.venv/bin/pytest benchmarks/test_method_speed.py --benchmark-enable``. The throughput
 test prints windows/s of dadyn's loop and of a plain ``Dataset``/``DataLoader`` loop over the
-same model and losses, measured side by side, and asserts nothing about their ratio (numbers
-are reported, not enforced by a timed test).
+same model, losses and aligner (``torch.optim.Adam`` with its defaults), measured side by side,
+and asserts nothing about their ratio (numbers are reported, not enforced by a timed test).
 """
 
 from __future__ import annotations
 
+import statistics
 import time
 
 import torch
@@ -18,6 +19,8 @@ from dadyn.models.autoencoder import Autoencoder
 from dadyn.models.cnn import CnnConfig, CnnEncoder
 from dadyn.models.mmd import MmdAligner
 from dadyn.train import TrainConfig, train_autoencoder
+
+ROUNDS = 3
 
 
 def _model(data) -> Autoencoder:
@@ -92,21 +95,33 @@ def plain_epoch(model: Autoencoder, aligner: MmdAligner, src, tgt, batch_size: i
 
 
 def test_epoch_throughput_against_plain_loop(bench_data, capsys) -> None:
+    """Both loops train a fresh model for one epoch, alternately: one warm-up round each
+    (one-off allocator and oneDNN set-up), then ``ROUNDS`` timed rounds; the medians are
+    reported, so a burst of load on the machine does not decide the ratio."""
     src, tgt = bench_data.source.splits["train"], bench_data.target.splits["train"]
     n = min(len(src), len(tgt))
     src, tgt = src.subset(torch.arange(n)), tgt.subset(torch.arange(n))
     cfg = TrainConfig(epochs=1)
-    model = _model(bench_data)
-    t0 = time.perf_counter()
-    train_autoencoder(model, MmdAligner(), src, tgt, cfg, seed=0)
-    ours = 2 * n / (time.perf_counter() - t0)
-    model = _model(bench_data)
-    t0 = time.perf_counter()
-    seen = plain_epoch(model, MmdAligner(), src, tgt, cfg.batch_size)
-    plain = seen / (time.perf_counter() - t0)
+
+    def ours() -> int:
+        train_autoencoder(_model(bench_data), MmdAligner(), src, tgt, cfg, seed=0)
+        return 2 * n
+
+    def plain() -> int:
+        return plain_epoch(_model(bench_data), MmdAligner(), src, tgt, cfg.batch_size)
+
+    rates: dict[str, list[float]] = {"dadyn": [], "plain": []}
+    for round_ in range(ROUNDS + 1):
+        for name, loop in (("dadyn", ours), ("plain", plain)):
+            t0 = time.perf_counter()
+            seen = loop()
+            if round_:
+                rates[name].append(seen / (time.perf_counter() - t0))
+    mine, theirs = statistics.median(rates["dadyn"]), statistics.median(rates["plain"])
     with capsys.disabled():
         print(
-            f"\nAE epoch throughput: dadyn {ours:,.0f} windows/s, plain DataLoader loop "
-            f"{plain:,.0f} windows/s, ratio {ours / plain:.1f}x ({2 * n} windows)"
+            f"\nAE epoch throughput (median of {ROUNDS} rounds, {2 * n} windows, "
+            f"{torch.get_num_threads()} torch threads): dadyn {mine:,.0f} windows/s, plain "
+            f"DataLoader loop {theirs:,.0f} windows/s, ratio {mine / theirs:.2f}x"
         )
-    assert ours > 0 and plain > 0
+    assert mine > 0 and theirs > 0

@@ -1,8 +1,9 @@
 """Training loops: the autoencoder with alignment, and the supervised baselines.
 
-Batches are gathered straight from each robot's window index (no per-sample Dataset/collate),
-which is what makes the loop several times faster than a plain DataLoader loop over the same
-model (see ``benchmarks/test_train_speed.py``).
+Batches are gathered straight from the robots' window indices (no per-sample Dataset/collate;
+``x_t`` and ``x_{t+1}`` in one gather, see :mod:`dadyn.data.batches`) and Adam runs as one
+fused kernel, which is what makes the loop several times faster than a plain DataLoader loop
+over the same model (``benchmarks/test_method_speed.py``).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from torch import nn
 from torch.nn import functional as F
 
+from dadyn.data.batches import PairedBatches
 from dadyn.data.windows import WindowSet
 from dadyn.models.aligner import Aligner
 from dadyn.models.autoencoder import Autoencoder
@@ -65,6 +67,18 @@ def _check(name: str, value: torch.Tensor, stage: str, epoch: int, step: int) ->
         )
 
 
+def _adam(groups: list[dict], lr: float) -> torch.optim.Adam:
+    """Adam with the paper's settings, as the fused kernel where every parameter allows it
+    (one kernel for all tensors instead of a dozen small ops per tensor)."""
+    groups = [{**g, "params": list(g["params"])} for g in groups]
+    fused = all(
+        p.is_floating_point() and p.device.type in ("cpu", "cuda")
+        for g in groups
+        for p in g["params"]
+    )
+    return torch.optim.Adam(groups, lr=lr, fused=fused)
+
+
 def _cycled_permutation(n: int, total: int, gen: torch.Generator) -> torch.Tensor:
     reps = math.ceil(total / n)
     return torch.cat([torch.randperm(n, generator=gen) for _ in range(reps)])[:total]
@@ -93,7 +107,8 @@ def train_autoencoder(
     aligner_params = [p for p in aligner.parameters() if p.requires_grad]
     if aligner_params:
         groups.append({"params": aligner_params, "lr": config.lr * aligner.lr_scale})
-    opt = torch.optim.Adam(groups, lr=config.lr)
+    opt = _adam(groups, config.lr)
+    batches = PairedBatches([source, target])
     half = config.batch_size // 2
     steps = math.ceil(max(len(source), len(target)) / half)
     total = config.epochs * steps
@@ -110,9 +125,7 @@ def train_autoencoder(
                 perm_s[step * half : (step + 1) * half],
                 perm_t[step * half : (step + 1) * half],
             )
-            x = torch.cat([source.x(i_s), target.x(i_t)])
-            x_next = torch.cat([source.x_next(i_s), target.x_next(i_t)])
-            a = torch.cat([source.action(i_s), target.action(i_t)])
+            x, x_next, a = batches.gather([i_s, i_t])
             z = model.encoder(x)
             n_s = len(i_s)
             recon = 0.5 * (
@@ -190,7 +203,7 @@ def train_regressor(
     owner = torch.cat([torch.full((len(s),), k) for k, s in enumerate(labelled)])
     local = torch.cat([torch.arange(len(s)) for s in labelled])
     scaler = LabelScaler.fit(torch.cat([s.y() / c for s, c in zip(labelled, scales, strict=True)]))
-    opt = torch.optim.Adam(model.parameters(), lr=config.lr)
+    opt = _adam([{"params": model.parameters()}], config.lr)
     n = len(owner)
     steps = math.ceil(n / config.batch_size)
     history = History()

@@ -5,6 +5,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from dadyn.models.pooling import max_pool1d
+
 
 class CnnRegressor(nn.Module):
     """Regresses (vx, vy, wz) from a (T × F) window; trained target-only, source-only or joint."""
@@ -21,10 +23,10 @@ class CnnRegressor(nn.Module):
     ) -> None:
         super().__init__()
         self.conv = nn.Conv1d(n_features, channels, kernel_size, padding=kernel_size // 2)
-        self.pool = nn.MaxPool1d(pool)
+        self.pool = pool
         pooled = (window + 2 * (kernel_size // 2) - kernel_size + 1) // pool
         self.out = nn.Linear(channels * pooled, n_outputs)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        h = self.pool(torch.relu(self.conv(x.transpose(1, 2))))
+        h = torch.relu(max_pool1d(self.conv(x.transpose(1, 2)), self.pool))
         return self.out(h.flatten(1))

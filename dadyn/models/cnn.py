@@ -7,6 +7,7 @@ from pydantic import Field
 from torch import nn
 
 from dadyn.models.encoder import Encoder
+from dadyn.models.pooling import max_pool1d
 from dadyn.plugin import PluginConfig
 
 
@@ -34,7 +35,6 @@ class CnnEncoder(Encoder):
         self.conv = nn.Conv1d(
             n_features, config.channels, config.kernel_size, padding=config.kernel_size // 2
         )
-        self.pool = nn.MaxPool1d(config.pool)
         pooled = (window + 2 * (config.kernel_size // 2) - config.kernel_size + 1) // config.pool
         self.head = nn.Sequential(
             nn.Flatten(),
@@ -48,5 +48,5 @@ class CnnEncoder(Encoder):
         return self.config.latent_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        h = self.pool(torch.relu(self.conv(x.transpose(1, 2))))
+        h = torch.relu(max_pool1d(self.conv(x.transpose(1, 2)), self.config.pool))
         return self.head(h)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Literal
 
 import numpy as np
@@ -19,25 +20,62 @@ def squared_distances(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
     return (xx + yy.T - 2.0 * x @ y.T).clamp_min(0.0)
 
 
-def median_bandwidth(x: torch.Tensor, y: torch.Tensor) -> float:
-    """Median heuristic: σ = median pairwise Euclidean distance of the pooled sample.
+@functools.lru_cache(maxsize=8)
+def _distinct_pairs(n: int) -> torch.Tensor:
+    """Flat indices ``i·n + j`` of the pairs i < j of an (n × n) matrix."""
+    i, j = torch.triu_indices(n, n, offset=1)
+    return i * n + j
 
-    Computed without gradient over the distinct pairs (i < j); for an even count, the mean of
-    the two middle values, as numpy's median (found by one partial sort of the squared
-    distances: the square root keeps their order).
+
+def pooled_median(d2: torch.Tensor) -> float:
+    """Median heuristic from the pooled sample's squared distances ``d2`` (N × N): the median
+    Euclidean distance over the distinct pairs (i < j); for an even count, the mean of the two
+    middle values, as numpy's median.
+
+    Found by one partial sort of the squared distances (the square root keeps their order).
     """
-    with torch.no_grad():
-        z = torch.cat([x, y]).detach()
-        n = z.shape[0]
-        i, j = torch.triu_indices(n, n, offset=1, device=z.device)
-        d2 = squared_distances(z, z)[i, j].double().cpu().numpy()
-    m = d2.size
+    n = d2.shape[0]
+    pairs = d2.detach().reshape(-1)[_distinct_pairs(n).to(d2.device)].double().cpu().numpy()
+    m = pairs.size
     if m == 0:
         return 1.0
     mid = [(m - 1) // 2, m // 2]
-    part = np.partition(d2, mid)
-    sigma = float(np.sqrt(part[mid]).mean())
+    sigma = float(np.sqrt(np.partition(pairs, mid)[mid]).mean())
     return sigma if sigma > 0 else 1.0
+
+
+def median_bandwidth(x: torch.Tensor, y: torch.Tensor) -> float:
+    """Median heuristic: σ = median pairwise Euclidean distance of the pooled sample
+    (see :func:`pooled_median`), computed without gradient."""
+    with torch.no_grad():
+        z = torch.cat([x, y]).detach()
+        return pooled_median(squared_distances(z, z))
+
+
+def pooled_mmd2(
+    d2: torch.Tensor, m: int, sigmas: list[float] | tuple[float, ...], *, unbiased: bool = False
+) -> torch.Tensor:
+    """Squared MMD from the squared distances ``d2`` (N × N) of the pooled sample whose first
+    ``m`` rows are one domain and the rest the other (see :func:`mmd2`).
+
+    Each kernel matrix is reduced to its four block sums by one product with the (N × 2)
+    domain indicator, so no block is sliced or copied.
+    """
+    n = d2.shape[0] - m
+    member = d2.new_zeros(d2.shape[0], 2)
+    member[:m, 0] = 1.0
+    member[m:, 1] = 1.0
+    within = (m * (m - 1), n * (n - 1)) if unbiased else (m * m, n * n)
+    total = d2.new_zeros(())
+    for sigma in sigmas:
+        k = (d2 * (-1.0 / (2.0 * sigma * sigma))).exp()
+        block = member.T @ (k @ member)
+        sxx, syy, sxy = block[0, 0], block[1, 1], block[0, 1] + block[1, 0]
+        if unbiased:
+            diag = k.diagonal()
+            sxx, syy = sxx - diag[:m].sum(), syy - diag[m:].sum()
+        total = total + sxx / within[0] + syy / within[1] - sxy / (m * n)
+    return total / len(sigmas)
 
 
 def mmd2(
@@ -53,25 +91,18 @@ def mmd2(
     averaged over ``sigmas``. The biased estimate is the V-statistic (all pairs, diagonal
     included); the unbiased one leaves the within-sample diagonals out.
     """
+    _check_batches(x, y, unbiased)
+    z = torch.cat([x, y])
+    return pooled_mmd2(squared_distances(z, z), x.shape[0], sigmas, unbiased=unbiased)
+
+
+def _check_batches(x: torch.Tensor, y: torch.Tensor, unbiased: bool) -> None:
     if x.ndim != 2 or y.ndim != 2 or x.shape[1] != y.shape[1]:
         raise ValueError(
             f"mmd2 needs two (n, D) batches of one D, got {tuple(x.shape)} and {tuple(y.shape)}"
         )
-    m, n = x.shape[0], y.shape[0]
-    if unbiased and (m < 2 or n < 2):
+    if unbiased and (x.shape[0] < 2 or y.shape[0] < 2):
         raise ValueError("the unbiased MMD estimate needs at least 2 samples per domain")
-    dxx, dyy, dxy = squared_distances(x, x), squared_distances(y, y), squared_distances(x, y)
-    total = x.new_zeros(())
-    for sigma in sigmas:
-        gamma = 1.0 / (2.0 * sigma * sigma)
-        kxx, kyy, kxy = (-gamma * dxx).exp(), (-gamma * dyy).exp(), (-gamma * dxy).exp()
-        if unbiased:
-            exx = (kxx.sum() - kxx.diagonal().sum()) / (m * (m - 1))
-            eyy = (kyy.sum() - kyy.diagonal().sum()) / (n * (n - 1))
-        else:
-            exx, eyy = kxx.mean(), kyy.mean()
-        total = total + exx + eyy - 2.0 * kxy.mean()
-    return total / len(sigmas)
 
 
 class MmdConfig(PluginConfig):
@@ -113,17 +144,26 @@ class MmdAligner(Aligner):
 
     def bandwidths(self, z_source: torch.Tensor, z_target: torch.Tensor) -> list[float]:
         """The σ values for this batch."""
+        with torch.no_grad():
+            z = torch.cat([z_source, z_target]).detach()
+            return self._bandwidths(squared_distances(z, z))
+
+    def _bandwidths(self, d2: torch.Tensor) -> list[float]:
         c = self.config
         if c.bandwidth == "fixed":
             return [c.sigma]
         if c.bandwidth == "median":
-            return [median_bandwidth(z_source, z_target)]
-        scale = median_bandwidth(z_source, z_target) if c.relative else 1.0
+            return [pooled_median(d2)]
+        scale = pooled_median(d2) if c.relative else 1.0
         return [s * scale for s in c.sigmas]
 
     def forward(
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0
     ) -> torch.Tensor:
-        sigmas = self.bandwidths(z_source, z_target)
+        unbiased = self.config.estimator == "unbiased"
+        _check_batches(z_source, z_target, unbiased)
+        z = torch.cat([z_source, z_target])
+        d2 = squared_distances(z, z)
+        sigmas = self._bandwidths(d2)
         self.stats = {"sigma": sigmas[0]}
-        return mmd2(z_source, z_target, sigmas, unbiased=self.config.estimator == "unbiased")
+        return pooled_mmd2(d2, z_source.shape[0], sigmas, unbiased=unbiased)

@@ -45,14 +45,27 @@ def test_multi_bandwidth_is_the_average() -> None:
     assert got == pytest.approx(want, rel=1e-10)
 
 
-def test_median_heuristic_matches_numpy() -> None:
+@pytest.mark.parametrize(("m", "n"), [(10, 7), (3, 3), (1, 2)])
+def test_median_heuristic_matches_numpy(m: int, n: int) -> None:
     rng = np.random.default_rng(3)
-    x, y = rng.normal(size=(10, 3)), rng.normal(size=(7, 3))
+    x, y = rng.normal(size=(m, 3)), rng.normal(size=(n, 3))
     z = np.concatenate([x, y])
     d = np.sqrt(((z[:, None] - z[None]) ** 2).sum(-1))
     off = d[~np.eye(len(z), dtype=bool)]
     want = float(np.median(off))
     assert median_bandwidth(torch.tensor(x), torch.tensor(y)) == pytest.approx(want, rel=1e-6)
+
+
+def test_aligner_is_mmd2_at_the_median_bandwidth() -> None:
+    g = torch.Generator().manual_seed(4)
+    x, y = torch.randn(30, 5, generator=g), torch.randn(20, 5, generator=g) + 0.3
+    sigma = median_bandwidth(x, y)
+    for estimator in ("biased", "unbiased"):
+        aligner = MmdAligner(MmdConfig(estimator=estimator))
+        got = aligner(x, y).item()
+        want = mmd2_loop(x.double().numpy(), y.double().numpy(), sigma, estimator == "unbiased")
+        assert got == pytest.approx(want, rel=1e-4, abs=1e-7)
+        assert aligner.stats["sigma"] == pytest.approx(sigma, rel=1e-12)
 
 
 def test_near_zero_on_one_distribution_and_grows_with_shift() -> None:
