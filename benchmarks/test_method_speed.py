@@ -20,7 +20,7 @@ from dadyn.models.cnn import CnnConfig, CnnEncoder
 from dadyn.models.mmd import MmdAligner
 from dadyn.train import TrainConfig, train_autoencoder
 
-ROUNDS = 3
+ROUNDS = 7
 
 
 def _model(data) -> Autoencoder:
@@ -122,6 +122,8 @@ def test_epoch_throughput_against_plain_loop(bench_data, capsys) -> None:
         print(
             f"\nAE epoch throughput (median of {ROUNDS} rounds, {2 * n} windows, "
             f"{torch.get_num_threads()} torch threads): dadyn {mine:,.0f} windows/s, plain "
-            f"DataLoader loop {theirs:,.0f} windows/s, ratio {mine / theirs:.2f}x"
+            f"DataLoader loop {theirs:,.0f} windows/s, ratio {mine / theirs:.2f}x\n"
+            f"  per round, dadyn: {', '.join(f'{r:,.0f}' for r in rates['dadyn'])}\n"
+            f"  per round, plain: {', '.join(f'{r:,.0f}' for r in rates['plain'])}"
         )
     assert mine > 0 and theirs > 0
