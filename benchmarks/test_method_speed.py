@@ -8,6 +8,7 @@ and asserts nothing about their ratio (numbers are reported, not enforced by a t
 
 from __future__ import annotations
 
+import math
 import statistics
 import time
 
@@ -15,10 +16,11 @@ import torch
 from torch.nn import functional as F
 from torch.utils.data import DataLoader, Dataset
 
+from dadyn.data.batches import PairedBatches
 from dadyn.models.autoencoder import Autoencoder
 from dadyn.models.cnn import CnnConfig, CnnEncoder
 from dadyn.models.mmd import MmdAligner
-from dadyn.train import TrainConfig, train_autoencoder
+from dadyn.train import TrainConfig, make_adam, train_autoencoder
 
 ROUNDS = 7
 
@@ -94,36 +96,88 @@ def plain_epoch(model: Autoencoder, aligner: MmdAligner, src, tgt, batch_size: i
     return seen
 
 
+def pregathered_batches(src, tgt, batch_size: int) -> list[tuple[torch.Tensor, ...]]:
+    """One epoch of dadyn's mixed batches, gathered before any timing starts."""
+    gen = torch.Generator().manual_seed(0)
+    half = batch_size // 2
+    ps, pt = torch.randperm(len(src), generator=gen), torch.randperm(len(tgt), generator=gen)
+    paired = PairedBatches([src, tgt])
+    steps = min(len(src), len(tgt)) // half
+    return [
+        paired.gather([ps[k * half : (k + 1) * half], pt[k * half : (k + 1) * half]])
+        for k in range(steps)
+    ]
+
+
+def model_only_epoch(model: Autoencoder, aligner: MmdAligner, batches) -> int:
+    """dadyn's step (fused Adam, z_{t+1} without gradient) over pre-gathered batches: the cost
+    of the model itself, a floor for any loop over it."""
+    opt = make_adam([{"params": model.parameters()}], 1e-3)
+    seen = 0
+    for x, xn, a in batches:
+        z = model.encoder(x)
+        k = len(x) // 2
+        recon = 0.5 * (
+            F.mse_loss(model.decoders[0](z[:k]), x[:k])
+            + F.mse_loss(model.decoders[1](z[k:]), x[k:])
+        )
+        with torch.no_grad():
+            z_next = model.encoder(xn)
+        loss = recon + 0.5 * F.mse_loss(model.dynamics(z, a), z_next)
+        loss = loss + 0.5 * aligner(z[:k], z[k:])
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        seen += len(x)
+    return seen
+
+
 def test_epoch_throughput_against_plain_loop(bench_data, capsys) -> None:
-    """Both loops train a fresh model for one epoch, alternately: one warm-up round each
-    (one-off allocator and oneDNN set-up), then ``ROUNDS`` timed rounds; the medians are
-    reported, so a burst of load on the machine does not decide the ratio."""
+    """dadyn's trainer, the plain loop and the model alone each train a fresh model for one
+    epoch, in turn: one warm-up round each (one-off allocator and oneDNN set-up), then
+    ``ROUNDS`` timed rounds; the medians are reported, so a burst of load on the machine does
+    not decide the ratio. Each loop counts the windows it trained on (dadyn's last batch is
+    topped up to full size from the cycled permutation)."""
     src, tgt = bench_data.source.splits["train"], bench_data.target.splits["train"]
     n = min(len(src), len(tgt))
     src, tgt = src.subset(torch.arange(n)), tgt.subset(torch.arange(n))
     cfg = TrainConfig(epochs=1)
 
+    half = cfg.batch_size // 2
+    per_epoch = 2 * half * math.ceil(n / half)
+
     def ours() -> int:
         train_autoencoder(_model(bench_data), MmdAligner(), src, tgt, cfg, seed=0)
-        return 2 * n
+        return per_epoch
 
     def plain() -> int:
         return plain_epoch(_model(bench_data), MmdAligner(), src, tgt, cfg.batch_size)
 
-    rates: dict[str, list[float]] = {"dadyn": [], "plain": []}
+    batches = pregathered_batches(src, tgt, cfg.batch_size)
+
+    def model_only() -> int:
+        return model_only_epoch(_model(bench_data), MmdAligner(), batches)
+
+    rates: dict[str, list[float]] = {"dadyn": [], "plain": [], "model only": []}
+    loops = (("dadyn", ours), ("plain", plain), ("model only", model_only))
     for round_ in range(ROUNDS + 1):
-        for name, loop in (("dadyn", ours), ("plain", plain)):
+        for name, loop in loops:
             t0 = time.perf_counter()
             seen = loop()
             if round_:
                 rates[name].append(seen / (time.perf_counter() - t0))
-    mine, theirs = statistics.median(rates["dadyn"]), statistics.median(rates["plain"])
+    med = {name: statistics.median(r) for name, r in rates.items()}
+    mine, theirs, floor = med["dadyn"], med["plain"], med["model only"]
+    rounds = "".join(
+        f"\n  per round, {name}: {', '.join(f'{r:,.0f}' for r in rates[name])}" for name in rates
+    )
     with capsys.disabled():
         print(
-            f"\nAE epoch throughput (median of {ROUNDS} rounds, {2 * n} windows, "
+            f"\nAE epoch throughput (median of {ROUNDS} rounds, {per_epoch} windows per "
+            f"dadyn epoch, "
             f"{torch.get_num_threads()} torch threads): dadyn {mine:,.0f} windows/s, plain "
-            f"DataLoader loop {theirs:,.0f} windows/s, ratio {mine / theirs:.2f}x\n"
-            f"  per round, dadyn: {', '.join(f'{r:,.0f}' for r in rates['dadyn'])}\n"
-            f"  per round, plain: {', '.join(f'{r:,.0f}' for r in rates['plain'])}"
+            f"DataLoader loop {theirs:,.0f} windows/s, ratio {mine / theirs:.2f}x; the model "
+            f"alone on pre-gathered batches {floor:,.0f} windows/s, so no loop over this model "
+            f"beats the plain one by more than about {floor / theirs:.2f}x here{rounds}"
         )
-    assert mine > 0 and theirs > 0
+    assert mine > 0 and theirs > 0 and floor > 0

@@ -67,7 +67,7 @@ def _check(name: str, value: torch.Tensor, stage: str, epoch: int, step: int) ->
         )
 
 
-def _adam(groups: list[dict], lr: float) -> torch.optim.Adam:
+def make_adam(groups: list[dict], lr: float) -> torch.optim.Adam:
     """Adam with the paper's settings, as the fused kernel where every parameter allows it
     (one kernel for all tensors instead of a dozen small ops per tensor)."""
     groups = [{**g, "params": list(g["params"])} for g in groups]
@@ -107,7 +107,7 @@ def train_autoencoder(
     aligner_params = [p for p in aligner.parameters() if p.requires_grad]
     if aligner_params:
         groups.append({"params": aligner_params, "lr": config.lr * aligner.lr_scale})
-    opt = _adam(groups, config.lr)
+    opt = make_adam(groups, config.lr)
     batches = PairedBatches([source, target])
     half = config.batch_size // 2
     steps = math.ceil(max(len(source), len(target)) / half)
@@ -203,7 +203,7 @@ def train_regressor(
     owner = torch.cat([torch.full((len(s),), k) for k, s in enumerate(labelled)])
     local = torch.cat([torch.arange(len(s)) for s in labelled])
     scaler = LabelScaler.fit(torch.cat([s.y() / c for s, c in zip(labelled, scales, strict=True)]))
-    opt = _adam([{"params": model.parameters()}], config.lr)
+    opt = make_adam([{"params": model.parameters()}], config.lr)
     n = len(owner)
     steps = math.ceil(n / config.batch_size)
     history = History()
