@@ -15,6 +15,16 @@ import torch
 from dadyn.data.windows import WindowSet
 
 
+def _all_actions(windows: WindowSet, chunk: int = 65536) -> torch.Tensor:
+    """Every window's ``a_t`` (W × A), in chunks so the (chunk × horizon × A) gather stays small
+    for long logs."""
+    out = windows.actions.new_empty(len(windows), windows.actions.shape[1])
+    for i in range(0, len(windows), chunk):
+        idx = torch.arange(i, min(i + chunk, len(windows)))
+        out[i : i + len(idx)] = windows.action(idx)
+    return out
+
+
 class PairedBatches:
     """Gathers ``(x_t, x_{t+1}, a_t)`` for windows of several :class:`WindowSet` s.
 
@@ -40,7 +50,7 @@ class PairedBatches:
         self.samples = torch.cat([s.samples for s in sets])
         offsets = torch.tensor([0, *(len(s.samples) for s in sets)]).cumsum(0)
         self.starts = [s.starts + int(off) for s, off in zip(sets, offsets, strict=False)]
-        self.actions = [s.action() for s in sets]
+        self.actions = [_all_actions(s) for s in sets]
         self._span = torch.arange(self.length + self.horizon)
 
     def gather(

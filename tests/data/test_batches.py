@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from dadyn.data.batches import PairedBatches
+from dadyn.data.batches import PairedBatches, _all_actions
 from dadyn.data.windows import WindowConfig, WindowSet, make_window_set
 
 
@@ -45,3 +45,8 @@ def test_refuses_sets_of_different_shape_and_a_wrong_index_count() -> None:
         PairedBatches([a]).gather([torch.tensor([0]), torch.tensor([0])])
     with pytest.raises(ValueError, match="at least one window set"):
         PairedBatches([])
+
+
+def test_actions_are_the_same_in_chunks() -> None:
+    ws = _set(2, 90, domain=0, config=WindowConfig(length=8, stride=1, horizon=3))
+    assert torch.allclose(_all_actions(ws, chunk=7), ws.action(), rtol=0, atol=1e-7)
