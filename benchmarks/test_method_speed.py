@@ -58,6 +58,13 @@ def test_ae_training_step(benchmark, bench_data) -> None:
     benchmark(lambda: train_autoencoder(model, MmdAligner(), sub_s, sub_t, cfg, seed=0))
 
 
+def _recon(model: Autoencoder, z: torch.Tensor, x: torch.Tensor, k: int) -> torch.Tensor:
+    """L_recon as the trainer defines it: each robot's half through its own decoder."""
+    return 0.5 * (
+        F.mse_loss(model.decoders[0](z[:k]), x[:k]) + F.mse_loss(model.decoders[1](z[k:]), x[k:])
+    )
+
+
 class _PlainWindows(Dataset):
     """What a plain PyTorch user writes: one window per __getitem__, default collate."""
 
@@ -83,10 +90,7 @@ def plain_epoch(model: Autoencoder, aligner: MmdAligner, src, tgt, batch_size: i
         x, xn, a = torch.cat([xs, xt]), torch.cat([ns, nt]), torch.cat([a_s, a_t])
         z = model.encoder(x)
         k = len(xs)
-        recon = 0.5 * (
-            F.mse_loss(model.decoders[0](z[:k]), x[:k])
-            + F.mse_loss(model.decoders[1](z[k:]), x[k:])
-        )
+        recon = _recon(model, z, x, k)
         dyn = F.mse_loss(model.dynamics(z, a), model.encoder(xn).detach())
         loss = recon + 0.5 * dyn + 0.5 * aligner(z[:k], z[k:])
         opt.zero_grad()
@@ -117,10 +121,7 @@ def model_only_epoch(model: Autoencoder, aligner: MmdAligner, batches) -> int:
     for x, xn, a in batches:
         z = model.encoder(x)
         k = len(x) // 2
-        recon = 0.5 * (
-            F.mse_loss(model.decoders[0](z[:k]), x[:k])
-            + F.mse_loss(model.decoders[1](z[k:]), x[k:])
-        )
+        recon = _recon(model, z, x, k)
         with torch.no_grad():
             z_next = model.encoder(xn)
         loss = recon + 0.5 * F.mse_loss(model.dynamics(z, a), z_next)

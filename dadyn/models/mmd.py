@@ -91,18 +91,20 @@ def mmd2(
     averaged over ``sigmas``. The biased estimate is the V-statistic (all pairs, diagonal
     included); the unbiased one leaves the within-sample diagonals out.
     """
-    _check_batches(x, y, unbiased)
-    z = torch.cat([x, y])
-    return pooled_mmd2(squared_distances(z, z), x.shape[0], sigmas, unbiased=unbiased)
+    d2 = _pooled_distances(x, y, unbiased)
+    return pooled_mmd2(d2, x.shape[0], sigmas, unbiased=unbiased)
 
 
-def _check_batches(x: torch.Tensor, y: torch.Tensor, unbiased: bool) -> None:
+def _pooled_distances(x: torch.Tensor, y: torch.Tensor, unbiased: bool) -> torch.Tensor:
+    """Squared distances of the pooled sample ``[x; y]``, after checking the two batches."""
     if x.ndim != 2 or y.ndim != 2 or x.shape[1] != y.shape[1]:
         raise ValueError(
             f"mmd2 needs two (n, D) batches of one D, got {tuple(x.shape)} and {tuple(y.shape)}"
         )
     if unbiased and (x.shape[0] < 2 or y.shape[0] < 2):
         raise ValueError("the unbiased MMD estimate needs at least 2 samples per domain")
+    z = torch.cat([x, y])
+    return squared_distances(z, z)
 
 
 class MmdConfig(PluginConfig):
@@ -161,9 +163,7 @@ class MmdAligner(Aligner):
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0
     ) -> torch.Tensor:
         unbiased = self.config.estimator == "unbiased"
-        _check_batches(z_source, z_target, unbiased)
-        z = torch.cat([z_source, z_target])
-        d2 = squared_distances(z, z)
+        d2 = _pooled_distances(z_source, z_target, unbiased)
         sigmas = self._bandwidths(d2)
         self.stats = {"sigma": sigmas[0]}
         return pooled_mmd2(d2, z_source.shape[0], sigmas, unbiased=unbiased)

@@ -2,7 +2,7 @@
 
 On CPU, ``F.max_pool1d`` is fast without gradient but, when its input requires grad, it
 switches to the with-indices kernel, which for the encoder's (256 × 32 × 50) activations
-costs about 1.2 ms forward against 0.08 ms without indices (``benchmarks/test_method_speed.py``).
+costs about 1.2 ms forward against 0.08 ms without indices (measured on the 2-core CPU).
 :func:`max_pool1d` gives the same values and the same gradients (ties go to the first
 element of a pool, as PyTorch's do) from the fast forward plus a mask.
 """
