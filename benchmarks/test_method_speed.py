@@ -2,8 +2,9 @@
 
 Run: ``.venv/bin/pytest benchmarks/test_method_speed.py --benchmark-enable``. The throughput
 test prints windows/s of dadyn's loop and of a plain ``Dataset``/``DataLoader`` loop over the
-same model, losses and aligner (``torch.optim.Adam`` with its defaults), measured side by side,
-and asserts nothing about their ratio (numbers are reported, not enforced by a timed test).
+same model, losses (:func:`dadyn.train.autoencoder_losses`) and aligner (``torch.optim.Adam``
+with its defaults), measured side by side, and asserts nothing about their ratio (numbers are
+reported, not enforced by a timed test).
 """
 
 from __future__ import annotations
@@ -13,28 +14,21 @@ import statistics
 import time
 
 import torch
-from torch.nn import functional as F
 from torch.utils.data import DataLoader, Dataset
 
 from dadyn.data.batches import PairedBatches
+from dadyn.experiment import ExperimentConfig, build_autoencoder
 from dadyn.models.autoencoder import Autoencoder
-from dadyn.models.cnn import CnnConfig, CnnEncoder
 from dadyn.models.mmd import MmdAligner
-from dadyn.train import TrainConfig, make_adam, train_autoencoder
+from dadyn.train import TrainConfig, autoencoder_losses, make_adam, train_autoencoder
 
 ROUNDS = 7
+LOSSES = TrainConfig()
+"""The paper's loss weights, z_{t+1} without gradient: the trainer's default."""
 
 
 def _model(data) -> Autoencoder:
-    torch.manual_seed(0)
-    enc = CnnEncoder(CnnConfig(), n_features=data.n_features, window=data.window.length)
-    return Autoencoder(
-        enc,
-        n_domains=2,
-        window=data.window.length,
-        n_features=data.n_features,
-        action_dim=data.action_dim,
-    )
+    return build_autoencoder(ExperimentConfig(), data)[0]
 
 
 def test_mmd_forward_backward(benchmark) -> None:
@@ -56,13 +50,6 @@ def test_ae_training_step(benchmark, bench_data) -> None:
     cfg = TrainConfig(epochs=1)
     sub_s, sub_t = src.subset(torch.arange(128)), tgt.subset(torch.arange(128))
     benchmark(lambda: train_autoencoder(model, MmdAligner(), sub_s, sub_t, cfg, seed=0))
-
-
-def _recon(model: Autoencoder, z: torch.Tensor, x: torch.Tensor, k: int) -> torch.Tensor:
-    """L_recon as the trainer defines it: each robot's half through its own decoder."""
-    return 0.5 * (
-        F.mse_loss(model.decoders[0](z[:k]), x[:k]) + F.mse_loss(model.decoders[1](z[k:]), x[k:])
-    )
 
 
 class _PlainWindows(Dataset):
@@ -88,11 +75,7 @@ def plain_epoch(model: Autoencoder, aligner: MmdAligner, src, tgt, batch_size: i
     seen = 0
     for (xs, ns, a_s), (xt, nt, a_t) in zip(ls, lt, strict=False):
         x, xn, a = torch.cat([xs, xt]), torch.cat([ns, nt]), torch.cat([a_s, a_t])
-        z = model.encoder(x)
-        k = len(xs)
-        recon = _recon(model, z, x, k)
-        dyn = F.mse_loss(model.dynamics(z, a), model.encoder(xn).detach())
-        loss = recon + 0.5 * dyn + 0.5 * aligner(z[:k], z[k:])
+        loss = autoencoder_losses(model, aligner, x, xn, a, len(xs), LOSSES).total
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -119,13 +102,7 @@ def model_only_epoch(model: Autoencoder, aligner: MmdAligner, batches) -> int:
     opt = make_adam([{"params": model.parameters()}], 1e-3)
     seen = 0
     for x, xn, a in batches:
-        z = model.encoder(x)
-        k = len(x) // 2
-        recon = _recon(model, z, x, k)
-        with torch.no_grad():
-            z_next = model.encoder(xn)
-        loss = recon + 0.5 * F.mse_loss(model.dynamics(z, a), z_next)
-        loss = loss + 0.5 * aligner(z[:k], z[k:])
+        loss = autoencoder_losses(model, aligner, x, xn, a, len(x) // 2, LOSSES).total
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()

@@ -84,6 +84,50 @@ def _cycled_permutation(n: int, total: int, gen: torch.Generator) -> torch.Tenso
     return torch.cat([torch.randperm(n, generator=gen) for _ in range(reps)])[:total]
 
 
+@dataclass(frozen=True)
+class LossTerms:
+    """The autoencoder's loss terms on one batch, and their weighted sum."""
+
+    recon: torch.Tensor
+    dyn: torch.Tensor
+    align: torch.Tensor
+    total: torch.Tensor
+
+
+def autoencoder_losses(
+    model: Autoencoder,
+    aligner: Aligner,
+    x: torch.Tensor,
+    x_next: torch.Tensor,
+    a: torch.Tensor,
+    n_source: int,
+    config: TrainConfig,
+    progress: float = 0.0,
+) -> LossTerms:
+    """``L_recon``, ``L_dyn``, ``L_align`` and ``L_recon + λ_dyn·L_dyn + λ_align·L_align``.
+
+    The first ``n_source`` rows of the batch (``x``, ``x_next``, ``a``) are the source
+    robot's, the rest the target's. ``L_recon`` is the mean over the two robots of each
+    robot's reconstruction MSE through its own decoder; ``L_dyn`` compares the dynamics
+    head's ẑ_{t+1} with the encoded ``x_next`` (without gradient when
+    ``config.detach_dyn_target``); ``progress`` ∈ [0, 1] goes to the aligner.
+    """
+    z = model.encoder(x)
+    n = n_source
+    recon = 0.5 * (
+        F.mse_loss(model.decoders[0](z[:n]), x[:n]) + F.mse_loss(model.decoders[1](z[n:]), x[n:])
+    )
+    if config.detach_dyn_target:
+        with torch.no_grad():
+            z_next = model.encoder(x_next)
+    else:
+        z_next = model.encoder(x_next)
+    dyn = F.mse_loss(model.dynamics(z, a), z_next)
+    align = aligner(z[:n], z[n:], progress=progress)
+    total = recon + config.lambda_dyn * dyn + config.lambda_align * align
+    return LossTerms(recon=recon, dyn=dyn, align=align, total=total)
+
+
 def train_autoencoder(
     model: Autoencoder,
     aligner: Aligner,
@@ -98,8 +142,8 @@ def train_autoencoder(
     """Minimise ``L_recon + λ_dyn·L_dyn + λ_align·L_align`` over both robots' windows.
 
     Every batch holds half source and half target windows; an epoch is one pass over the
-    larger robot's windows (the smaller one is cycled). ``L_recon`` is the mean over the two
-    robots of each robot's reconstruction MSE through its own decoder.
+    larger robot's windows (the smaller one is cycled). The loss terms are
+    those of :func:`autoencoder_losses`.
     """
     reporter = reporter or NullReporter()
     gen = torch.Generator().manual_seed(seed)
@@ -126,30 +170,18 @@ def train_autoencoder(
                 perm_t[step * half : (step + 1) * half],
             )
             x, x_next, a = batches.gather([i_s, i_t])
-            z = model.encoder(x)
-            n_s = len(i_s)
-            recon = 0.5 * (
-                F.mse_loss(model.decoders[0](z[:n_s]), x[:n_s])
-                + F.mse_loss(model.decoders[1](z[n_s:]), x[n_s:])
-            )
-            if config.detach_dyn_target:
-                with torch.no_grad():
-                    z_next = model.encoder(x_next)
-            else:
-                z_next = model.encoder(x_next)
-            dyn = F.mse_loss(model.dynamics(z, a), z_next)
             progress = (epoch * steps + step) / max(total - 1, 1)
-            align = aligner(z[:n_s], z[n_s:], progress=progress)
-            loss = recon + config.lambda_dyn * dyn + config.lambda_align * align
-            for name, term in (("L_recon", recon), ("L_dyn", dyn), ("L_align", align)):
+            terms = autoencoder_losses(model, aligner, x, x_next, a, len(i_s), config, progress)
+            for name, term in (("L_recon", terms.recon), ("L_dyn", terms.dyn)):
                 _check(name, term, stage, epoch, step)
+            _check("L_align", terms.align, stage, epoch, step)
             opt.zero_grad(set_to_none=True)
-            loss.backward()
+            terms.total.backward()
             opt.step()
-            sums["recon"] += recon.item()
-            sums["dyn"] += dyn.item()
-            sums["align"] += align.item()
-            sums["total"] += loss.item()
+            sums["recon"] += terms.recon.item()
+            sums["dyn"] += terms.dyn.item()
+            sums["align"] += terms.align.item()
+            sums["total"] += terms.total.item()
         history.add(sums, steps)
         for k, v in aligner.stats.items():
             history.losses.setdefault(f"aligner_{k}", []).append(float(v))

@@ -67,12 +67,3 @@ class Autoencoder(nn.Module):
             Decoder(d, hidden, window, n_features) for _ in range(n_domains)
         )
         self.dynamics = DynamicsHead(d, action_dim, hidden)
-
-    def decode(self, z: torch.Tensor, domain: torch.Tensor) -> torch.Tensor:
-        """Route each latent through its own robot's decoder."""
-        out = z.new_empty(z.shape[0], self.decoders[0].window, self.decoders[0].n_features)
-        for k, dec in enumerate(self.decoders):
-            mask = domain == k
-            if mask.any():
-                out[mask] = dec(z[mask])
-        return out

@@ -1,4 +1,8 @@
-"""The paper's 1D-CNN encoder: Conv1d, max-pooling, dense layers, latent."""
+"""The paper's 1D-CNN encoder: Conv1d, max-pooling, dense layers, latent.
+
+Without the dense layers (``dense=False``) the latent is the flattened pooled map, which with
+one linear layer on top is the paper's supervised regressor (:mod:`dadyn.models.baseline`).
+"""
 
 from __future__ import annotations
 
@@ -19,6 +23,11 @@ class CnnConfig(PluginConfig):
     pool: int = Field(default=2, gt=0, description="max-pooling factor")
     hidden: int = Field(default=64, gt=0, description="dense layer width")
     latent_dim: int = Field(default=16, gt=0, description="size of the latent vector")
+    dense: bool = Field(
+        default=True,
+        description="dense layers after pooling; false: the latent is the flattened pooled "
+        "map (channels × pooled length; hidden and latent_dim unused)",
+    )
 
 
 class CnnEncoder(Encoder):
@@ -36,16 +45,22 @@ class CnnEncoder(Encoder):
             n_features, config.channels, config.kernel_size, padding=config.kernel_size // 2
         )
         pooled = (window + 2 * (config.kernel_size // 2) - config.kernel_size + 1) // config.pool
-        self.head = nn.Sequential(
-            nn.Flatten(),
-            nn.Linear(config.channels * pooled, config.hidden),
-            nn.ReLU(),
-            nn.Linear(config.hidden, config.latent_dim),
+        flat = config.channels * pooled
+        self._latent_dim = config.latent_dim if config.dense else flat
+        self.head: nn.Module = (
+            nn.Sequential(
+                nn.Flatten(),
+                nn.Linear(flat, config.hidden),
+                nn.ReLU(),
+                nn.Linear(config.hidden, config.latent_dim),
+            )
+            if config.dense
+            else nn.Flatten()
         )
 
     @property
     def latent_dim(self) -> int:
-        return self.config.latent_dim
+        return self._latent_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         h = torch.relu(max_pool1d(self.conv(x.transpose(1, 2)), self.config.pool))

@@ -56,6 +56,7 @@ class LinearProbe(Probe):
                 best = (alpha, model)
         assert best is not None
         self.alpha, self._model = best
+        self.stats = {"alpha": self.alpha}
         return self
 
     def predict(self, z: np.ndarray) -> np.ndarray:

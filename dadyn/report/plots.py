@@ -22,16 +22,24 @@ from sklearn.decomposition import PCA
 from sklearn.preprocessing import StandardScaler
 
 from dadyn.evaluate import COMPONENTS
+from dadyn.experiment import (
+    AE_JOINT_HEAD,
+    AE_SOURCE_HEAD,
+    AUTOENCODER,
+    JOINT_SUPERVISED,
+    SOURCE_ONLY,
+    TARGET_ONLY,
+)
 from dadyn.models.mmd import median_bandwidth, mmd2
 
 UNITS: dict[str, str] = {"vx": "m/s", "vy": "m/s", "wz": "rad/s"}
 
 MODEL_COLORS: dict[str, str] = {
-    "target-only": "tab:green",
-    "joint supervised": "tab:purple",
-    "source-only": "tab:red",
-    "AE joint head": "tab:blue",
-    "AE source head": "tab:orange",
+    TARGET_ONLY: "tab:green",
+    JOINT_SUPERVISED: "tab:purple",
+    SOURCE_ONLY: "tab:red",
+    AE_JOINT_HEAD: "tab:blue",
+    AE_SOURCE_HEAD: "tab:orange",
 }
 """A fixed colour per model of Table I, the same in every figure."""
 
@@ -171,31 +179,31 @@ def alignment_panel(
 
 def alignment_panels(
     embeddings: Mapping[str, np.ndarray], *, max_points: int = 1000, seed: int = 0
-) -> tuple[AlignmentPanel, AlignmentPanel]:
-    """Before (standardised input windows) and after (latents) alignment, same windows.
+) -> list[AlignmentPanel]:
+    """Before (standardised input windows) and after (latents) alignment, same windows; only
+    the first when the run trained no autoencoder (no ``latents_*`` saved).
 
     At most ``max_points`` windows per robot are drawn (a seeded subsample), and PCA and MMD
     are computed on exactly those.
     """
     i_s = subsample(len(embeddings["inputs_source"]), max_points, seed=seed)
     i_t = subsample(len(embeddings["inputs_target"]), max_points, seed=seed + 1)
-    before = alignment_panel(
-        embeddings["inputs_source"][i_s],
-        embeddings["inputs_target"][i_t],
-        label="before alignment: input windows (standardised)",
-        standardise=True,
-        index_source=i_s,
-        index_target=i_t,
-    )
-    after = alignment_panel(
-        embeddings["latents_source"][i_s],
-        embeddings["latents_target"][i_t],
-        label="after alignment: encoder latents",
-        standardise=False,
-        index_source=i_s,
-        index_target=i_t,
-    )
-    return before, after
+    panels = [
+        ("inputs", "before alignment: input windows (standardised)", True),
+        ("latents", "after alignment: encoder latents", False),
+    ]
+    return [
+        alignment_panel(
+            embeddings[f"{kind}_source"][i_s],
+            embeddings[f"{kind}_target"][i_t],
+            label=label,
+            standardise=standardise,
+            index_source=i_s,
+            index_target=i_t,
+        )
+        for kind, label, standardise in panels
+        if f"{kind}_source" in embeddings
+    ]
 
 
 def alignment_title(panel: AlignmentPanel) -> str:
@@ -309,7 +317,7 @@ def plot_training_curves(histories: Mapping[str, Mapping[str, Sequence[float]]])
 
     An axis is log-scaled when every value on it is positive.
     """
-    ae_terms = {k: v for k, v in histories.get("autoencoder", {}).items() if v}
+    ae_terms = {k: v for k, v in histories.get(AUTOENCODER, {}).items() if v}
     ae_losses = {k: v for k, v in ae_terms.items() if not k.startswith("aligner_")}
     diagnostics = {
         _DIAGNOSTIC_LABELS.get(k, k.removeprefix("aligner_")): v
@@ -318,7 +326,7 @@ def plot_training_curves(histories: Mapping[str, Mapping[str, Sequence[float]]])
     }
     baselines: dict[str, Sequence[float]] = {}
     for model, terms in histories.items():
-        if model == "autoencoder":
+        if model == AUTOENCODER:
             continue
         for term, v in terms.items():
             if v:

@@ -73,17 +73,24 @@ def render_plots(run: SavedRun, *, smooth_s: float = DEFAULT_SMOOTH_S) -> list[R
     source, target = _names(run)
     out: list[RenderedPlot] = []
     with matplotlib.rc_context(_RC):
-        before, after = alignment_panels(run.embeddings, seed=int(run.manifest.get("seed", 0)))
+        panels = alignment_panels(run.embeddings, seed=int(run.manifest.get("seed", 0)))
         out.append(
             _render(
-                plot_alignment([before, after], source_name=source, target_name=target),
+                plot_alignment(panels, source_name=source, target_name=target),
                 "alignment_pca",
                 "Data distributions before and after alignment",
                 f"Test windows of {source} and {target} on the first two principal components "
-                "of both robots pooled: the standardised input windows (left) and the "
-                "encoder's latents (right). MMD² (Gaussian kernel, median-heuristic σ) is "
-                "computed on the drawn windows in full dimension; the two values lie in different "
-                "spaces, each with its own σ.",
+                "of both robots pooled: "
+                + (
+                    "the standardised input windows (left) and the encoder's latents (right). "
+                    "MMD² (Gaussian kernel, median-heuristic σ) is computed on the drawn "
+                    "windows in full dimension; the two values lie in different spaces, each "
+                    "with its own σ."
+                    if len(panels) > 1
+                    else "the standardised input windows (the run trained no autoencoder, so "
+                    "there are no latents). MMD² (Gaussian kernel, median-heuristic σ) is "
+                    "computed on the drawn windows in full dimension."
+                ),
             )
         )
         stems: set[str] = set()
@@ -166,8 +173,8 @@ def _manifest_rows(run: SavedRun) -> list[tuple[str, str]]:
         rows.append(("wall time", f"{wall:.1f} s"))
     for pkg, ver in (man.get("versions") or {}).items():
         rows.append((f"version: {pkg}", str(ver or "not installed")))
-    for model, alpha in (run.results.get("probe_alphas") or {}).items():
-        rows.append((f"probe α: {model}", _fmt(alpha, 4) if isinstance(alpha, float) else alpha))
+    for model, stats in run.diagnostics.items():
+        rows += [(f"{model}: {key}", _fmt(value, 4)) for key, value in stats.items()]
     return rows
 
 

@@ -45,7 +45,7 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
         "models": results.table.to_dict(orient="records"),
         "per_recording": results.per_recording.to_dict(orient="records"),
         "histories": {k: h.losses for k, h in results.histories.items()},
-        "probe_alphas": results.probe_alphas,
+        "diagnostics": results.diagnostics,
         "dataset": results.dataset_summary,
         "wall_time_s": wall_time,
     }

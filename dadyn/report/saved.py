@@ -23,12 +23,9 @@ REQUIRED_FILES: tuple[str, ...] = (
 )
 """The files of a run folder that a report is rendered from (``weights.pt`` is not needed)."""
 
-EMBEDDING_KEYS: tuple[str, ...] = (
-    "inputs_source",
-    "inputs_target",
-    "latents_source",
-    "latents_target",
-)
+EMBEDDING_KEYS: tuple[str, ...] = ("inputs_source", "inputs_target")
+"""What ``embeddings.npz`` must hold; ``latents_*`` are there when the run trained the
+autoencoder."""
 
 
 class RunFolderError(FileNotFoundError):
@@ -58,7 +55,7 @@ class SavedRun:
     manifest
         Resolved config, seed, versions, git revision.
     results
-        The rest of ``results.json`` (probe alphas, dataset summary, wall time).
+        The rest of ``results.json`` (row diagnostics, dataset summary, wall time).
     """
 
     path: Path
@@ -74,6 +71,16 @@ class SavedRun:
     def config(self) -> dict[str, Any]:
         """The resolved experiment config of the run."""
         return dict(self.manifest.get("config", {}))
+
+    @property
+    def diagnostics(self) -> dict[str, dict[str, float]]:
+        """Row → its fit's diagnostics (e.g. ``{"alpha": 0.1}`` for a linear probe); read
+        from ``probe_alphas`` in run folders written before rows reported diagnostics."""
+        saved = self.results.get("diagnostics")
+        if isinstance(saved, dict):
+            return {str(m): dict(stats) for m, stats in saved.items()}
+        alphas = self.results.get("probe_alphas") or {}
+        return {str(m): {"alpha": a} for m, a in alphas.items()}
 
     @property
     def recordings(self) -> list[str]:
@@ -168,7 +175,7 @@ def load_run(path: Path | str) -> SavedRun:
     ------
     RunFolderError
         A required file is missing or unreadable, or ``embeddings.npz`` lacks the test
-        windows and latents of either robot.
+        windows of either robot.
     """
     path = Path(path)
     check_run_folder(path)

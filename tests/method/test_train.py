@@ -6,27 +6,55 @@ import pytest
 import torch
 
 from dadyn import registry as reg
-from dadyn.experiment import MODELS, ExperimentConfig, run_experiment
+from dadyn.data.batches import PairedBatches
+from dadyn.experiment import MODELS, ExperimentConfig, build_autoencoder, run_experiment
 from dadyn.models.aligner import Aligner
 from dadyn.models.autoencoder import Autoencoder
-from dadyn.models.cnn import CnnConfig, CnnEncoder
 from dadyn.models.mmd import MmdAligner
 from dadyn.plugin import PluginConfig
-from dadyn.train import TrainConfig, TrainingDivergedError, train_autoencoder
+from dadyn.train import TrainConfig, TrainingDivergedError, autoencoder_losses, train_autoencoder
 
 FAST = TrainConfig(epochs=2, batch_size=128)
 
 
 def _model(data) -> Autoencoder:
-    torch.manual_seed(0)
-    enc = CnnEncoder(CnnConfig(), n_features=data.n_features, window=data.window.length)
-    return Autoencoder(
-        enc,
-        n_domains=2,
-        window=data.window.length,
-        n_features=data.n_features,
-        action_dim=data.action_dim,
-    )
+    return build_autoencoder(ExperimentConfig(), data)[0]
+
+
+def _batch(data, n: int = 16) -> tuple[torch.Tensor, ...]:
+    src, tgt = data.source.splits["train"], data.target.splits["train"]
+    return PairedBatches([src, tgt]).gather([torch.arange(n), torch.arange(n)])
+
+
+def test_loss_terms_match_their_definition(toy_data) -> None:
+    """Each term against a direct computation: per-robot decoders, the dynamics target, and
+    the weighted total."""
+    model, aligner = _model(toy_data), MmdAligner()
+    x, x_next, a = _batch(toy_data)
+    cfg = TrainConfig(lambda_dyn=0.3, lambda_align=2.0)
+    terms = autoencoder_losses(model, aligner, x, x_next, a, 16, cfg)
+    with torch.no_grad():
+        z, z_next = model.encoder(x), model.encoder(x_next)
+        recon_s = ((model.decoders[0](z[:16]) - x[:16]) ** 2).mean()
+        recon_t = ((model.decoders[1](z[16:]) - x[16:]) ** 2).mean()
+        dyn = ((model.dynamics(z, a) - z_next) ** 2).mean()
+        align = aligner(z[:16], z[16:])
+    assert terms.recon.item() == pytest.approx(((recon_s + recon_t) / 2).item(), rel=1e-6)
+    assert terms.dyn.item() == pytest.approx(dyn.item(), rel=1e-6)
+    assert terms.align.item() == pytest.approx(align.item(), rel=1e-6)
+    want = terms.recon + 0.3 * terms.dyn + 2.0 * terms.align
+    assert terms.total.item() == pytest.approx(want.item(), rel=1e-6)
+
+
+@pytest.mark.parametrize("detach", [True, False])
+def test_dynamics_target_sends_a_gradient_only_when_not_detached(toy_data, detach) -> None:
+    model = _model(toy_data)
+    x, x_next, a = _batch(toy_data)
+    cfg = TrainConfig(detach_dyn_target=detach)
+    x_next.requires_grad_(True)
+    dyn = autoencoder_losses(model, MmdAligner(), x, x_next, a, 16, cfg).dyn
+    (grad,) = torch.autograd.grad(dyn, x_next, allow_unused=True)
+    assert (grad is None) == detach
 
 
 def test_alignment_gradient_reaches_the_encoder(toy_data) -> None:

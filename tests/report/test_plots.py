@@ -42,7 +42,7 @@ def _biased_mmd2(a: np.ndarray, b: np.ndarray, sigma: float) -> float:
 
 
 @pytest.fixture(scope="module")
-def panels(run: SavedRun) -> tuple[AlignmentPanel, AlignmentPanel]:
+def panels(run: SavedRun) -> list[AlignmentPanel]:
     return alignment_panels(run.embeddings)
 
 

@@ -1,0 +1,68 @@
+"""An experiment: two robots, an encoder, an aligner and a probe → the paper's Table I.
+
+``ExperimentConfig`` names each component as ``{name, params}``; :func:`resolve_config`
+validates every ``params`` against that plugin's ``Config`` (errors located as
+``aligner.params.sigma``). :func:`run_experiment` fits each row spec (:mod:`.rows`; by
+default the paper's five, :data:`PAPER_ROWS`) and scores it on every target test recording.
+"""
+
+from dadyn.experiment.config import PAPER_REGRESSOR, Component, ExperimentConfig, resolve_config
+from dadyn.experiment.context import (
+    ALIGNER,
+    AUTOENCODER,
+    Domain,
+    RowContext,
+    TrainedAutoencoder,
+    build_autoencoder,
+)
+from dadyn.experiment.rows import (
+    AE_JOINT_HEAD,
+    AE_SOURCE_HEAD,
+    JOINT_SUPERVISED,
+    MODELS,
+    PAPER_ROWS,
+    SOURCE_ONLY,
+    TARGET_ONLY,
+    ZERO_SHOT,
+    FittedRow,
+    ProbeRow,
+    RowSpec,
+    SupervisedRow,
+)
+from dadyn.experiment.run import (
+    Results,
+    label_scales,
+    load_dataset,
+    run_experiment,
+    seed_everything,
+)
+
+__all__ = [
+    "AE_JOINT_HEAD",
+    "AE_SOURCE_HEAD",
+    "ALIGNER",
+    "AUTOENCODER",
+    "JOINT_SUPERVISED",
+    "MODELS",
+    "PAPER_REGRESSOR",
+    "PAPER_ROWS",
+    "SOURCE_ONLY",
+    "TARGET_ONLY",
+    "ZERO_SHOT",
+    "Component",
+    "Domain",
+    "ExperimentConfig",
+    "FittedRow",
+    "ProbeRow",
+    "Results",
+    "RowContext",
+    "RowSpec",
+    "SupervisedRow",
+    "TrainedAutoencoder",
+    "build_autoencoder",
+    "label_scales",
+    "load_dataset",
+    "resolve_config",
+    "run_experiment",
+    "seed_everything",
+]

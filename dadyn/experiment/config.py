@@ -1,0 +1,106 @@
+"""The experiment's config: each component a plugin by name, validated against its ``Config``."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from dadyn.data.windows import WindowConfig
+from dadyn.folder_robot import validate_robot_params
+from dadyn.registry import PluginConfigError, UnknownPluginError, registry
+from dadyn.train import TrainConfig
+
+
+class Component(BaseModel):
+    """A plugin by name, with its parameters (validated against its ``Config``)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    name: str
+    params: dict[str, Any] = Field(default_factory=dict)
+
+
+PAPER_REGRESSOR = Component(name="cnn", params={"dense": False})
+"""The paper's supervised regressor's encoder: Conv1d, max-pooling, the flattened map."""
+
+
+class ExperimentConfig(BaseModel):
+    """Everything that fixes a run (with the seed)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    source: Component = Component(name="ucat")
+    target: Component = Component(name="microcat")
+    encoder: Component = Component(name="cnn")
+    baseline_encoder: Component = Field(
+        default=PAPER_REGRESSOR,
+        description="the supervised baselines' encoder, followed by one linear layer to "
+        "(vx, vy, wz); by default the paper's regressor",
+    )
+    aligner: Component = Component(name="mmd")
+    probe: Component = Component(name="linear")
+    window: WindowConfig = WindowConfig()
+    scaling: Literal["per-robot", "pooled"] = "per-robot"
+    train: TrainConfig = TrainConfig()
+    hidden: int = Field(default=128, gt=0, description="decoder and dynamics-head width")
+    label_scale: Literal["si", "fin-tip"] = Field(
+        default="si",
+        description="labels the heads learn: 'si' (m/s, rad/s, as the paper) or 'fin-tip': "
+        "each robot's velocities over its own fin-tip speed and 2πf "
+        "(dadyn.data.label_scale), rescaled for the target from its commands alone",
+    )
+    seed: int = 0
+
+
+_GROUPS = {
+    "source": "robots",
+    "target": "robots",
+    "encoder": "encoders",
+    "baseline_encoder": "encoders",
+    "aligner": "aligners",
+    "probe": "probes",
+}
+_SHARED_GROUP = {"baseline_encoder"}
+"""Components whose unknown-plugin error is prefixed with their key: they share a group with
+a component the user names more often (``encoder``)."""
+
+
+def _validate(key: str, comp: Component) -> Any:
+    group = _GROUPS[key]
+    if group == "robots":
+        return validate_robot_params(comp.name, comp.params, loc=key)
+    try:
+        return registry(group).validate_params(comp.name, comp.params, loc=key)
+    except UnknownPluginError as exc:
+        if key in _SHARED_GROUP:
+            raise UnknownPluginError(f"{key}: {exc}") from exc
+        raise
+
+
+def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
+    """Validate each component's params against its plugin; fill in the plugins' defaults.
+
+    Idempotent: a resolved config resolves to itself.
+
+    Raises
+    ------
+    PluginConfigError
+        Listing every bad parameter as ``<component>.params.<field>: <message>``.
+    PluginError
+        An unknown or broken plugin (``baseline_encoder: unknown encoders plugin 'x'; ...``
+        for the baselines' encoder).
+    """
+    resolved: dict[str, Component] = {}
+    errors: list[str] = []
+    for key in _GROUPS:
+        comp: Component = getattr(config, key)
+        try:
+            cfg = _validate(key, comp)
+        except PluginConfigError as exc:
+            errors += [ln.strip() for ln in str(exc).splitlines()[1:]]
+            continue
+        resolved[key] = Component(name=comp.name, params=cfg.model_dump(mode="json"))
+    if errors:
+        raise PluginConfigError("invalid experiment config:\n  " + "\n  ".join(errors))
+    return config.model_copy(update=resolved)

@@ -1,0 +1,135 @@
+"""What the rows of one run share: config, data, label scales and the trained autoencoder.
+
+The autoencoder is trained the first time a row asks for it, and its latents of each robot's
+splits are computed once, so a run without an autoencoder row trains none.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import torch
+
+from dadyn.data.dataset import TransferDataset
+from dadyn.data.windows import WindowSet
+from dadyn.experiment.config import ExperimentConfig
+from dadyn.models.aligner import Aligner
+from dadyn.models.autoencoder import Autoencoder
+from dadyn.plugin import build_kwargs
+from dadyn.progress import Reporter
+from dadyn.registry import registry
+from dadyn.train import History, encode, train_autoencoder
+
+Domain = Literal["source", "target"]
+"""A robot of the run, by its role."""
+
+AUTOENCODER = "autoencoder"
+"""The autoencoder's stage: its key in a run's histories and weights."""
+
+ALIGNER = "aligner"
+"""The aligner's key in a run's weights."""
+
+
+def build_autoencoder(
+    config: ExperimentConfig, data: TransferDataset
+) -> tuple[Autoencoder, Aligner]:
+    """The untrained autoencoder and aligner of ``config``, initialised under torch seed
+    ``config.seed`` (encoder, then aligner, then decoders and dynamics head)."""
+    torch.manual_seed(config.seed)
+    encoder = registry("encoders").create(
+        config.encoder.name,
+        config.encoder.params,
+        n_features=data.n_features,
+        window=config.window.length,
+    )
+    aligner_cls = registry("aligners").load(config.aligner.name)
+    aligner = registry("aligners").create(
+        config.aligner.name,
+        config.aligner.params,
+        **build_kwargs(aligner_cls, latent_dim=encoder.latent_dim),
+    )
+    model = Autoencoder(
+        encoder,
+        n_domains=2,
+        window=config.window.length,
+        n_features=data.n_features,
+        action_dim=data.action_dim,
+        hidden=config.hidden,
+    )
+    return model, aligner
+
+
+@dataclass(frozen=True)
+class TrainedAutoencoder:
+    """The autoencoder and aligner after training, with the training history."""
+
+    model: Autoencoder
+    aligner: Aligner
+    history: History
+
+
+@dataclass
+class RowContext:
+    """The shared state a row is fitted from.
+
+    Attributes
+    ----------
+    config
+        The resolved experiment config.
+    data
+        Both robots' windows.
+    reporter
+        Where training progress goes.
+    label_scales
+        The (3,) label divisors of the source and of the target (ones for SI labels): heads
+        learn labels divided by their robot's, predictions are in those units.
+    """
+
+    config: ExperimentConfig
+    data: TransferDataset
+    reporter: Reporter
+    label_scales: dict[Domain, np.ndarray]
+    trained: TrainedAutoencoder | None = None
+    _latents: dict[tuple[Domain, str], tuple[np.ndarray, np.ndarray]] = field(
+        default_factory=dict, repr=False
+    )
+
+    def windows(self, domains: Sequence[Domain], split: str) -> list[WindowSet]:
+        """Each named robot's windows of ``split``, in the order named."""
+        return [getattr(self.data, d).splits[split] for d in domains]
+
+    def divisor(self, windows: WindowSet) -> torch.Tensor:
+        """The label divisor of the robot ``windows`` come from."""
+        return torch.from_numpy(self.label_scales["source" if windows.domain == 0 else "target"])
+
+    def autoencoder(self) -> TrainedAutoencoder:
+        """The autoencoder trained on both robots' training windows (trained on first call)."""
+        if self.trained is None:
+            model, aligner = build_autoencoder(self.config, self.data)
+            src, tgt = self.windows(("source", "target"), "train")
+            history = train_autoencoder(
+                model,
+                aligner,
+                src,
+                tgt,
+                self.config.train,
+                seed=self.config.seed,
+                reporter=self.reporter,
+                stage=AUTOENCODER,
+            )
+            self.trained = TrainedAutoencoder(model=model, aligner=aligner, history=history)
+        return self.trained
+
+    def latents(self, domain: Domain, split: str) -> tuple[np.ndarray, np.ndarray]:
+        """Frozen latents of ``domain``'s labelled ``split`` windows, and their labels divided
+        by the robot's label scale."""
+        key = (domain, split)
+        if key not in self._latents:
+            (ws,) = self.windows([domain], split)
+            lab = ws.labelled()
+            encoder = self.autoencoder().model.encoder
+            self._latents[key] = encode(encoder, lab), (lab.y() / self.divisor(ws)).numpy()
+        return self._latents[key]

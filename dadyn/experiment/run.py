@@ -1,0 +1,224 @@
+"""Run an experiment: fit each row of the table and score it on every target test recording."""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+
+from dadyn.data.dataset import TransferDataset, build_dataset
+from dadyn.data.windows import WindowSet
+from dadyn.evaluate import average_over_recordings, evaluate_recordings
+from dadyn.experiment.config import ExperimentConfig, resolve_config
+from dadyn.experiment.context import ALIGNER, AUTOENCODER, RowContext
+from dadyn.experiment.rows import PAPER_ROWS, RowSpec
+from dadyn.progress import NullReporter, Reporter
+from dadyn.train import History, encode
+
+
+def seed_everything(seed: int) -> None:
+    """Seed Python, numpy and torch, and ask torch for deterministic kernels."""
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+    torch.use_deterministic_algorithms(True, warn_only=True)
+
+
+@dataclass
+class Results:
+    """What a run produced: ``table`` and ``per_recording`` hold one model per row spec, in
+    the specs' order."""
+
+    config: ExperimentConfig
+    per_recording: pd.DataFrame
+    table: pd.DataFrame
+    histories: dict[str, History]
+    predictions: dict[str, dict[str, np.ndarray]]
+    weights: dict[str, dict[str, torch.Tensor]]
+    diagnostics: dict[str, dict[str, float]] = field(default_factory=dict)
+    """Row → its fit's diagnostics (``FittedRow.stats``, e.g. the linear probe's ``alpha``),
+    for the rows that report any."""
+    dataset_summary: dict[str, Any] = field(default_factory=dict)
+    embeddings: dict[str, np.ndarray] = field(default_factory=dict)
+    """Test windows of both robots, flattened (``inputs_source``, ``inputs_target``), their
+    latents (``latents_source``, ``latents_target``, when the run trained the autoencoder),
+    labels (``labels_*``), and the time stamps and labels of the target predictions
+    (``time/<recording>``, ``labels/<recording>``), for plots made without retraining."""
+
+
+def _summary(data: TransferDataset) -> dict[str, Any]:
+    out: dict[str, Any] = {"features": data.source.feature_names}
+    for dom in (data.source, data.target):
+        out[dom.robot] = {
+            split: {"recordings": ws.recording_ids, "windows": len(ws)}
+            for split, ws in dom.splits.items()
+        }
+    return out
+
+
+def _embeddings(
+    encoder: torch.nn.Module | None, data: TransferDataset, *, max_windows: int, seed: int
+) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    gen = torch.Generator().manual_seed(seed)
+    for key, dom in (("source", data.source), ("target", data.target)):
+        ws = dom.splits["test"]
+        if len(ws) > max_windows:
+            ws = ws.subset(torch.randperm(len(ws), generator=gen)[:max_windows].sort().values)
+        out[f"inputs_{key}"] = ws.x().flatten(1).numpy()
+        if encoder is not None:
+            out[f"latents_{key}"] = encode(encoder, ws)
+        out[f"labels_{key}"] = ws.y().numpy()
+    for rid, ws in data.target.splits["test"].labelled().by_recording().items():
+        out[f"time/{rid}"] = ws.t().numpy()
+        out[f"labels/{rid}"] = ws.y().numpy()
+    return out
+
+
+def load_dataset(config: ExperimentConfig, cache_dir: Path | None = None) -> TransferDataset:
+    """Both robots' recordings (simulated or read), split, scaled and windowed.
+
+    A robot is a plugin name or a data-folder robot's path (:mod:`dadyn.folder_robot`), which
+    is named by its descriptor. Robots whose fin or frequency columns differ are refused with
+    the columns to map, and where.
+    """
+    from dadyn.folder_robot import check_feature_sets, resolve_robot, robot_label
+
+    src = resolve_robot(config.source.name, config.source.params)
+    tgt = resolve_robot(config.target.name, config.target.params)
+    src_name = robot_label(config.source.name, src)
+    tgt_name = robot_label(config.target.name, tgt)
+    if src_name == tgt_name:
+        src_name, tgt_name = config.source.name, config.target.name
+    src_recs, tgt_recs = src.recordings(cache_dir), tgt.recordings(cache_dir)
+    check_feature_sets(
+        src_recs,
+        tgt_recs,
+        source_name=src_name,
+        target_name=tgt_name,
+        source_robot=src,
+        target_robot=tgt,
+    )
+    return build_dataset(
+        src_recs,
+        tgt_recs,
+        window=config.window,
+        scaling=config.scaling,
+        source_name=src_name,
+        target_name=tgt_name,
+        fin_lengths=(src.descriptor().mean_fin_length, tgt.descriptor().mean_fin_length),
+    )
+
+
+def label_scales(config: ExperimentConfig, data: TransferDataset) -> tuple[np.ndarray, np.ndarray]:
+    """The (source, target) label divisors the heads train with (ones for SI labels)."""
+    if config.label_scale == "si":
+        return np.ones(3, np.float32), np.ones(3, np.float32)
+    scales = (data.source.fin_tip_scale, data.target.fin_tip_scale)
+    if scales[0] is None or scales[1] is None:
+        raise ValueError(
+            "label_scale='fin-tip' needs both robots' fin lengths: build the dataset with "
+            "build_dataset(..., fin_lengths=(source, target))"
+        )
+    return scales[0], scales[1]
+
+
+def _check_rows(rows: Sequence[RowSpec]) -> None:
+    if not rows:
+        raise ValueError("run_experiment needs at least one row spec")
+    names = [r.name for r in rows]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"row names must be unique; given twice: {', '.join(twice)}")
+
+
+def _by_row(per_recording: pd.DataFrame, names: list[str]) -> pd.DataFrame:
+    """Rows in spec order, each one's recordings sorted by id."""
+    per_recording["model"] = pd.Categorical(per_recording["model"], categories=names)
+    per_recording = per_recording.sort_values(["model", "recording"], kind="stable")
+    per_recording["model"] = per_recording["model"].astype(str)
+    return per_recording.reset_index(drop=True)
+
+
+def run_experiment(
+    config: ExperimentConfig,
+    *,
+    data: TransferDataset | None = None,
+    cache_dir: Path | None = None,
+    reporter: Reporter | None = None,
+    rows: Sequence[RowSpec] = PAPER_ROWS,
+) -> Results:
+    """Fit each of ``rows`` (by default the paper's Table I) in turn and score it on each
+    target test recording.
+
+    ``config`` may already be resolved (:func:`resolve_config` is idempotent); the robots are
+    resolved only by :func:`load_dataset`, and only when ``data`` is not given.
+    """
+    _check_rows(rows)
+    config = resolve_config(config)
+    seed_everything(config.seed)
+    if data is None:
+        data = load_dataset(config, cache_dir)
+    test = data.target.splits["test"]
+    scale_src, scale_tgt = label_scales(config, data)
+    ctx = RowContext(
+        config=config,
+        data=data,
+        reporter=reporter or NullReporter(),
+        label_scales={"source": scale_src, "target": scale_tgt},
+    )
+    predictions: dict[str, dict[str, np.ndarray]] = {}
+    weights: dict[str, dict[str, torch.Tensor]] = {}
+    histories: dict[str, History] = {}
+    diagnostics: dict[str, dict[str, float]] = {}
+    scores: list[pd.DataFrame] = []
+    for spec in rows:
+        fitted = spec.fit(ctx)
+
+        def predict(ws: WindowSet, f=fitted.predict) -> np.ndarray:
+            return f(ws) * scale_tgt
+
+        scores.append(evaluate_recordings(spec.name, predict, test))
+        predictions[spec.name] = {
+            rid: predict(ws) for rid, ws in test.labelled().by_recording().items()
+        }
+        if fitted.history is not None:
+            histories[spec.name] = fitted.history
+        if fitted.weights is not None:
+            weights[spec.name] = fitted.weights
+        if fitted.stats:
+            diagnostics[spec.name] = fitted.stats
+    if ctx.trained is not None:
+        histories[AUTOENCODER] = ctx.trained.history
+        weights[AUTOENCODER] = ctx.trained.model.state_dict()
+        weights[ALIGNER] = ctx.trained.aligner.state_dict()
+    per_recording = _by_row(pd.concat(scores, ignore_index=True), [r.name for r in rows])
+    return Results(
+        config=config,
+        per_recording=per_recording,
+        table=average_over_recordings(per_recording),
+        histories=histories,
+        predictions=predictions,
+        weights=weights,
+        diagnostics=diagnostics,
+        dataset_summary={
+            **_summary(data),
+            "label_scale": {
+                "kind": config.label_scale,
+                "source": scale_src.tolist(),
+                "target": scale_tgt.tolist(),
+            },
+        },
+        embeddings=_embeddings(
+            ctx.trained.model.encoder if ctx.trained is not None else None,
+            data,
+            max_windows=2000,
+            seed=config.seed,
+        ),
+    )
