@@ -15,9 +15,20 @@ import pytest
 from typer.testing import CliRunner
 
 from dadyn.cli import app
+from dadyn.experiment import (
+    AE_JOINT_HEAD,
+    AE_SOURCE_HEAD,
+    PAPER_ROWS,
+    SOURCE_ONLY,
+    ExperimentConfig,
+    run_experiment,
+)
+from dadyn.report.plots import alignment_panels
 from dadyn.report.render import render_report
+from dadyn.report.run_folder import write_run
 from dadyn.report.saved import REQUIRED_FILES, RunFolderError, load_run
 from dadyn.report.tables import markdown_table
+from dadyn.train import TrainConfig
 
 runner = CliRunner()
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -188,3 +199,41 @@ def test_time_stamps_that_do_not_fit_the_predictions_are_an_error(run_copy: Path
         f"{run_copy / 'embeddings.npz'} cannot be read: time/{rid} has {n - 1} rows, "
         f"the predictions of target-only {n}"
     )
+
+
+def test_report_lists_each_rows_diagnostics(rendered: Path) -> None:
+    saved = json.loads((rendered / "results.json").read_text(encoding="utf-8"))["diagnostics"]
+    assert set(saved) == {AE_JOINT_HEAD, AE_SOURCE_HEAD}
+    md = (rendered / "report.md").read_text(encoding="utf-8")
+    for model, stats in saved.items():
+        assert f"| {model}: alpha | {stats['alpha']:.4f} |" in md
+
+
+def test_folders_with_probe_alphas_still_report_them(run_copy: Path) -> None:
+    """Run folders written before rows reported diagnostics kept the probes' α apart."""
+    path = run_copy / "results.json"
+    payload = json.loads(path.read_text(encoding="utf-8"))
+    del payload["diagnostics"]
+    payload["probe_alphas"] = {AE_JOINT_HEAD: 0.25, AE_SOURCE_HEAD: 4.0}
+    path.write_text(json.dumps(payload), encoding="utf-8")
+    assert load_run(run_copy).diagnostics == {
+        AE_JOINT_HEAD: {"alpha": 0.25},
+        AE_SOURCE_HEAD: {"alpha": 4.0},
+    }
+    render_report(run_copy)
+    md = (run_copy / "report.md").read_text(encoding="utf-8")
+    assert f"| {AE_JOINT_HEAD}: alpha | 0.2500 |" in md
+    assert f"| {AE_SOURCE_HEAD}: alpha | 4.0000 |" in md
+
+
+def test_a_run_without_the_autoencoder_draws_the_inputs_only(toy_data, tmp_path: Path) -> None:
+    rows = [r for r in PAPER_ROWS if r.name == SOURCE_ONLY]
+    cfg = ExperimentConfig(train=TrainConfig(epochs=1, batch_size=128))
+    out = write_run(run_experiment(cfg, data=toy_data, rows=rows), tmp_path / "run")
+    run = load_run(out)
+    assert "latents_source" not in run.embeddings
+    panels = alignment_panels(run.embeddings)
+    assert [p.label for p in panels] == ["before alignment: input windows (standardised)"]
+    assert sorted(p.stem for p in (out / "plots").glob("*.png")) == sorted(_plot_names(out))
+    md = (out / "report.md").read_text(encoding="utf-8")
+    assert "the run trained no autoencoder, so there are no latents" in md
