@@ -462,46 +462,19 @@ def _latents(out: Path, cell: Cell) -> tuple[np.ndarray, np.ndarray]:
     return zs.astype(np.float64), zt.astype(np.float64)
 
 
-def domain_accuracy(z_source: np.ndarray, z_target: np.ndarray, *, seed: int) -> float:
-    """Balanced accuracy of a logistic-regression domain classifier (standardised latents,
-    2-fold stratified cross-validation): 0.5 when the robots cannot be told apart."""
-    from sklearn.linear_model import LogisticRegression
-    from sklearn.model_selection import StratifiedKFold, cross_val_score
-    from sklearn.pipeline import make_pipeline
-    from sklearn.preprocessing import StandardScaler
-
-    z = np.concatenate([z_source, z_target])
-    y = np.concatenate([np.ones(len(z_source)), np.zeros(len(z_target))])
-    clf = make_pipeline(StandardScaler(), LogisticRegression(max_iter=1000))
-    folds = StratifiedKFold(n_splits=2, shuffle=True, random_state=seed)
-    return float(cross_val_score(clf, z, y, cv=folds, scoring="balanced_accuracy").mean())
-
-
 def aligner_measure(
     cell: Cell, latent_dim: int
 ) -> tuple[str, Callable[[np.ndarray, np.ndarray], float]]:
-    """The divergence the cell's aligner minimises, as (its name, a function of two latent
-    arrays); see the module documentation for aligners with trainable parameters."""
-    from dadyn.plugin import build_kwargs
-
-    name, params = cell.config.aligner.name, cell.config.aligner.params
-    cls = registry("aligners").load(name)
-    aligner = cls.from_config(
-        cls.Config.model_validate(params), **build_kwargs(cls, latent_dim=latent_dim)
+    """The cell's aligner's own divergence between two latent sets (:meth:`Aligner.measure`),
+    as (its name, a function of two latent arrays)."""
+    aligner = registry("aligners").create(
+        cell.config.aligner.name, cell.config.aligner.params, latent_dim=latent_dim
     )
-    if any(p.requires_grad for p in aligner.parameters()):
 
-        def accuracy(zs: np.ndarray, zt: np.ndarray) -> float:
-            return domain_accuracy(zs, zt, seed=cell.seed)
+    def measure(zs: np.ndarray, zt: np.ndarray) -> float:
+        return aligner.measure(zs, zt, seed=cell.seed)
 
-        return "domain accuracy (logistic regression, 2-fold CV)", accuracy
-    aligner = aligner.double().eval()
-
-    def loss(zs: np.ndarray, zt: np.ndarray) -> float:
-        with torch.no_grad():
-            return float(aligner(torch.from_numpy(zs), torch.from_numpy(zt), progress=1.0))
-
-    return f"{name} loss", loss
+    return aligner.measure_name(), measure
 
 
 def divergence_table(
@@ -515,8 +488,8 @@ def divergence_table(
     pairs = []
     for c in cells:
         ref = index.get(("none", c.encoder, c.seed))
-        cls = registry("aligners").load(c.aligner)
-        if c.variant == FULL and ref is not None and c is not ref and getattr(cls, "aligns", True):
+        aligns = registry("aligners").load(c.aligner).aligns  # type: ignore[attr-defined]
+        if c.variant == FULL and ref is not None and c is not ref and aligns:
             pairs.append((c, ref))
     reporter.start("divergence", len(pairs))
     rows = []

@@ -35,8 +35,14 @@ def test_the_built_ins_are_registered() -> None:
 
 def test_latent_dim_is_passed_where_accepted() -> None:
     assert accepts_kwarg(reg.aligners.load("dann"), "latent_dim")
-    assert not accepts_kwarg(MmdAligner, "latent_dim")
-    assert build_kwargs(MmdAligner, latent_dim=4) == {}
+    assert accepts_kwarg(MmdAligner, "latent_dim")
+
+    class Plain(MmdAligner):
+        def __init__(self, config=None) -> None:
+            super().__init__(config)
+
+    assert not accepts_kwarg(Plain, "latent_dim")
+    assert build_kwargs(Plain, latent_dim=4) == {}
     assert build_kwargs(reg.aligners.load("kl"), latent_dim=4) == {"latent_dim": 4}
 
     class OwnFromConfig(MmdAligner):

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 from abc import abstractmethod
+from typing import ClassVar
 
+import numpy as np
 import torch
 from torch import nn
 
@@ -13,19 +15,49 @@ from dadyn.plugin import Plugin
 class Aligner(Plugin, nn.Module):
     """A differentiable loss that is ≈ 0 when the robots' latents share one distribution.
 
-    Aligners that own parameters (e.g. a domain discriminator) take ``latent_dim=D`` in their
-    constructor (or ``from_config``) and size them before the optimiser is made; the experiment
-    passes it wherever the signature accepts it (:func:`dadyn.plugin.build_kwargs`). The
-    trainer optimises an aligner's parameters in their own group, at ``lr × lr_scale`` (class
-    or instance attribute, default 1). ``stats`` holds the last call's diagnostics (e.g. the
-    kernel bandwidth).
+    What the trainer, ``dadyn compare`` and the conformance checks rely on, all declared here:
+
+    - the constructor takes the config and ``latent_dim=D`` (the encoder's latent size, always
+      passed, so that an aligner owning parameters, e.g. a domain discriminator, can size them
+      before the optimiser is made);
+    - ``forward(z_source, z_target, progress=...)`` returns the scalar loss;
+    - ``stats`` holds the last call's diagnostics (e.g. the kernel bandwidth), logged by the
+      trainer; empty until the first call;
+    - ``lr_scale``: the trainer optimises the aligner's own parameters at ``lr × lr_scale``;
+    - ``aligns``: False for an aligner that deliberately aligns nothing (the ``none``
+      ablation), which must then return exactly 0, attached to the graph;
+    - :meth:`divergence`: a differentiable divergence that is ≈ 0 for one distribution and
+      grows with a shift (the loss itself by default; an adversarial aligner overrides it);
+    - :meth:`measure`: the aligner's divergence between two *fixed* sets of latents (e.g. the
+      test latents of trained runs), and :meth:`measure_name`, for comparisons.
     """
 
-    lr_scale: float = 1.0
+    lr_scale: ClassVar[float] = 1.0
+    aligns: ClassVar[bool] = True
 
-    def __init__(self) -> None:
+    def __init__(self, *, latent_dim: int | None = None) -> None:
         nn.Module.__init__(self)
+        if latent_dim is not None and (
+            isinstance(latent_dim, bool) or not isinstance(latent_dim, int) or latent_dim <= 0
+        ):
+            raise ValueError(f"latent_dim must be a positive integer, got {latent_dim!r}")
+        self.latent_dim = latent_dim
         self.stats: dict[str, float] = {}
+
+    def check_batches(self, z_source: torch.Tensor, z_target: torch.Tensor) -> None:
+        """Refuse anything but two (n, D) batches of one D (this aligner's, when known)."""
+        d = self.latent_dim if self.latent_dim is not None else z_source.shape[-1]
+        if (
+            z_source.ndim != 2
+            or z_target.ndim != 2
+            or z_source.shape[1] != d
+            or z_target.shape[1] != d
+        ):
+            shown = "D" if self.latent_dim is None else str(d)
+            raise ValueError(
+                f"the {self.name} aligner needs two (n, {shown}) batches of one D, got "
+                f"{tuple(z_source.shape)} and {tuple(z_target.shape)}"
+            )
 
     @abstractmethod
     def forward(
@@ -35,3 +67,24 @@ class Aligner(Plugin, nn.Module):
 
         ``progress`` ∈ [0, 1] is the fraction of training done, for scheduled aligners.
         """
+
+    def divergence(self, z_source: torch.Tensor, z_target: torch.Tensor) -> torch.Tensor:
+        """A differentiable divergence between the batches: the loss at the end of training."""
+        return self(z_source, z_target, progress=1.0)
+
+    def measure_name(self) -> str:
+        """What :meth:`measure` reports, for tables."""
+        return f"{self.name} loss"
+
+    def measure(self, z_source: np.ndarray, z_target: np.ndarray, *, seed: int = 0) -> float:
+        """The divergence between two fixed latent sets (float64, no gradient).
+
+        The aligner is converted to float64 and put in eval mode, so build one for measuring.
+
+        ``seed`` fixes any randomness of the measurement (used by aligners whose measure
+        fits something, such as a domain classifier).
+        """
+        self.double().eval()
+        with torch.no_grad():
+            value = self.divergence(torch.from_numpy(z_source), torch.from_numpy(z_target))
+        return float(value)

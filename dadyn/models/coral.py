@@ -44,7 +44,7 @@ class CoralAligner(Aligner):
     Config = CoralConfig
 
     def __init__(self, config: CoralConfig | None = None, *, latent_dim: int | None = None) -> None:
-        super().__init__()
+        super().__init__(latent_dim=latent_dim)
         self.config = config if config is not None else CoralConfig()
 
     def forward(

@@ -140,8 +140,8 @@ class MmdAligner(Aligner):
     name = "mmd"
     Config = MmdConfig
 
-    def __init__(self, config: MmdConfig | None = None) -> None:
-        super().__init__()
+    def __init__(self, config: MmdConfig | None = None, *, latent_dim: int | None = None) -> None:
+        super().__init__(latent_dim=latent_dim)
         self.config = config if config is not None else MmdConfig()
 
     def bandwidths(self, z_source: torch.Tensor, z_target: torch.Tensor) -> list[float]:

@@ -30,7 +30,7 @@ class NoAligner(Aligner):
     def __init__(
         self, config: NoAlignConfig | None = None, *, latent_dim: int | None = None
     ) -> None:
-        super().__init__()
+        super().__init__(latent_dim=latent_dim)
         self.config = config if config is not None else NoAlignConfig()
 
     def forward(

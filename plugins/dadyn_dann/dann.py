@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numpy as np
 import torch
 from pydantic import Field, PositiveInt
 from torch import nn
@@ -24,6 +25,7 @@ from torch.nn import functional as F
 
 from dadyn.models.aligner import Aligner
 from dadyn.plugin import PluginConfig
+from dadyn.stats import domain_accuracy
 
 
 class GradientReversal(torch.autograd.Function):
@@ -95,7 +97,6 @@ class DannAligner(Aligner):
     Config = DannConfig
 
     def __init__(self, config: DannConfig | None = None, *, latent_dim: int | None = None) -> None:
-        super().__init__()
         if latent_dim is None:
             raise ValueError(
                 "the dann aligner needs the encoder's latent size: build it with "
@@ -103,8 +104,8 @@ class DannAligner(Aligner):
             )
         if latent_dim <= 0:
             raise ValueError(f"latent_dim must be positive, got {latent_dim}")
+        super().__init__(latent_dim=latent_dim)
         self.config = config if config is not None else DannConfig()
-        self.latent_dim = latent_dim
         self.discriminator = Discriminator(latent_dim, self.config.hidden)
 
     def reversal_strength(self, progress: float) -> float:
@@ -140,6 +141,14 @@ class DannAligner(Aligner):
         lower bound of it for any other, and may dip below 0 for a poor one.
         """
         return math.log(2.0) - self.domain_loss(z_source, z_target)
+
+    def measure_name(self) -> str:
+        return "domain accuracy (logistic regression, 2-fold CV)"
+
+    def measure(self, z_source: np.ndarray, z_target: np.ndarray, *, seed: int = 0) -> float:
+        """Balanced accuracy of a freshly trained domain classifier: this aligner's own
+        discriminator is untrained when built from its config, so it cannot measure."""
+        return domain_accuracy(z_source, z_target, seed=seed)
 
     def forward(
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0

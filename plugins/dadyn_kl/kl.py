@@ -72,7 +72,7 @@ class KlAligner(Aligner):
     Config = KlConfig
 
     def __init__(self, config: KlConfig | None = None, *, latent_dim: int | None = None) -> None:
-        super().__init__()
+        super().__init__(latent_dim=latent_dim)
         self.config = config if config is not None else KlConfig()
 
     def forward(
