@@ -170,22 +170,8 @@ def atomic_write_bytes(path: Path | str, data: bytes, *, force: bool = False) ->
 def atomic_write_text(
     path: Path | str, text: str, *, force: bool = False, encoding: str = "utf-8"
 ) -> Path:
-    """Write ``text`` to ``path`` atomically (UTF-8 unless told otherwise, newlines as given).
+    """Write ``text`` to ``path`` atomically, encoded with ``encoding``, newlines as given.
 
-    Parameters
-    ----------
-    path
-        The target file; its directory must exist.
-    text
-        The file's full content.
-    force
-        Replace ``path`` if it exists (else :class:`FileExistsError`).
-    encoding
-        Text encoding.
-
-    Returns
-    -------
-    Path
-        ``path``.
+    ``path``, ``force`` and the return value are those of :func:`atomic_write_bytes`.
     """
     return atomic_write_bytes(path, text.encode(encoding), force=force)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from dadyn.robot import FinSpec
+from dadyn.robot import FinSpec, RobotDescriptor, SensorSuite
 
 
 def cat_fin_layout(
@@ -95,4 +95,42 @@ def cat_fin_layout(
             offset_range=(-vertical_offset_max, vertical_offset_max),
             **common,
         ),
+    )
+
+
+def cat_descriptor(
+    *,
+    name: str,
+    description: str,
+    mass: float,
+    length: float,
+    hull_diameter: float,
+    fin_area: float,
+    fin_length: float,
+    amplitude_max: float,
+    frequency_range: tuple[float, float],
+    sensors: SensorSuite,
+    sample_rate: float,
+) -> RobotDescriptor:
+    """A CAT-family robot: its hull, the :func:`cat_fin_layout` scaled to that hull, its sensors.
+
+    The fin roots are placed from the same ``length`` and ``hull_diameter`` the descriptor
+    records, so the two cannot disagree.
+    """
+    return RobotDescriptor(
+        name=name,
+        description=description,
+        mass=mass,
+        length=length,
+        hull_diameter=hull_diameter,
+        fins=cat_fin_layout(
+            length=length,
+            diameter=hull_diameter,
+            fin_area=fin_area,
+            fin_length=fin_length,
+            amplitude_max=amplitude_max,
+            frequency_range=frequency_range,
+        ),
+        sensors=sensors,
+        sample_rate=sample_rate,
     )

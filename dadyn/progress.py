@@ -29,19 +29,3 @@ class NullReporter:
 
     def end(self, stage: str) -> None:
         pass
-
-
-class RecordingReporter:
-    """Keeps every event in a list (tests, notebooks)."""
-
-    def __init__(self) -> None:
-        self.events: list[tuple[str, str, object]] = []
-
-    def start(self, stage: str, total: int) -> None:
-        self.events.append(("start", stage, total))
-
-    def advance(self, stage: str, metrics: dict[str, float] | None = None) -> None:
-        self.events.append(("advance", stage, dict(metrics or {})))
-
-    def end(self, stage: str) -> None:
-        self.events.append(("end", stage, None))

@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 import pytest
 from pydantic import ValidationError
 
 from dadyn import registry as reg
-from dadyn.fin_layout import cat_fin_layout
-from dadyn.robot import FinSpec, RobotDescriptor, deg_per_hour, micro_g
+from dadyn.data.recording import Recording
+from dadyn.fin_layout import cat_descriptor
+from dadyn.plugin import PluginConfig
+from dadyn.robot import FinSpec, Robot, RobotDescriptor, deg_per_hour, micro_g
+from dadyn.sim.robot import FixedSimulatedRobot, simulated_robot
 from dadyn_microcat import MICROCAT_DESCRIPTOR
 from dadyn_ucat import UCAT_DESCRIPTOR
 
@@ -92,16 +96,8 @@ def test_bad_fins_are_refused(kw: dict, message: str) -> None:
 
 
 def test_duplicate_fin_names_are_refused() -> None:
-    fins = cat_fin_layout(
-        length=0.5,
-        diameter=0.2,
-        fin_area=0.01,
-        fin_length=0.1,
-        amplitude_max=1.0,
-        frequency_range=(0.5, 2.0),
-    )
     data = UCAT_DESCRIPTOR.model_dump()
-    data["fins"] = [fins[0].model_dump(), fins[0].model_dump()]
+    data["fins"] = [data["fins"][0], data["fins"][0]]
     with pytest.raises(ValidationError, match=re.escape("duplicate fin names ['front_left']")):
         RobotDescriptor.model_validate(data)
 
@@ -124,3 +120,58 @@ def test_lateral_fins_mirror() -> None:
 def test_robot_plugins_give_their_descriptor() -> None:
     assert reg.robots.create("ucat").descriptor() is UCAT_DESCRIPTOR
     assert reg.robots.create("microcat").descriptor() is MICROCAT_DESCRIPTOR
+
+
+def test_cat_descriptor_places_the_fins_on_its_own_hull() -> None:
+    """Fin roots at ±0.3·length on the hull surface, from the descriptor's own dimensions."""
+    d = cat_descriptor(
+        name="cat",
+        description="",
+        mass=3.0,
+        length=0.4,
+        hull_diameter=0.16,
+        fin_area=0.01,
+        fin_length=0.1,
+        amplitude_max=1.0,
+        frequency_range=(0.5, 2.0),
+        sensors=UCAT_DESCRIPTOR.sensors,
+        sample_rate=50.0,
+    )
+    assert sorted({f.position[0] for f in d.fins}) == pytest.approx([-0.12, 0.12])
+    assert all(math.hypot(f.position[1], f.position[2]) == pytest.approx(0.08) for f in d.fins)
+    assert {f.amplitude_range for f in d.fins} == {(0.0, 1.0)}
+
+
+def test_fixed_simulated_robot_needs_both_constants() -> None:
+    with pytest.raises(TypeError, match="Half must set the class attribute"):
+
+        class Half(FixedSimulatedRobot):
+            name = "half"
+            robot_descriptor = UCAT_DESCRIPTOR
+
+
+def test_simulated_robot_names_a_missing_or_unsimulated_robot() -> None:
+    assert simulated_robot("microcat").descriptor() is MICROCAT_DESCRIPTOR
+    with pytest.raises(ValueError, match="unknown robots plugin 'nocat'"):
+        simulated_robot("nocat")
+
+
+class _LogOnly(Robot):
+    name = "logonly"
+
+    def __init__(self, config: PluginConfig) -> None:
+        self.config = config
+
+    def descriptor(self) -> RobotDescriptor:
+        return UCAT_DESCRIPTOR
+
+    def recordings(self, cache_dir: Path | None = None) -> list[Recording]:
+        return []
+
+
+def test_simulated_robot_refuses_a_robot_without_hydrodynamics() -> None:
+    with (
+        reg.robots.registered(_LogOnly),
+        pytest.raises(ValueError, match="robot 'logonly' is not simulated"),
+    ):
+        simulated_robot("logonly")

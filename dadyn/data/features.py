@@ -20,19 +20,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from dadyn.data.schema import FIN_FREQ_COLUMN, LABEL_COLUMNS, count_fins
+from dadyn.data.schema import FIN_FREQ_COLUMN, LABEL_COLUMNS, SENSOR_COLUMNS, count_fins
 
-SENSOR_FEATURES: tuple[str, ...] = (
-    "pressure",
-    "roll",
-    "pitch",
-    "gyro_x",
-    "gyro_y",
-    "gyro_z",
-    "acc_x",
-    "acc_y",
-    "acc_z",
-)
+SENSOR_FEATURES: tuple[str, ...] = tuple(c for c in SENSOR_COLUMNS if c not in ("time", "yaw"))
+"""The sensor columns that are features: all but the time stamp and (see above) the yaw."""
 
 
 def feature_names(n_fins: int, *, per_fin_freq: bool = False) -> list[str]:

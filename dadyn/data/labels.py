@@ -2,11 +2,40 @@
 
 World frame: x, y horizontal, yaw counter-clockwise from x. Body frame: x forward, y left, so
 ``vx = cos ψ ẋ + sin ψ ẏ``, ``vy = −sin ψ ẋ + cos ψ ẏ`` and ``wz = ψ̇``.
+
+The pipeline of :func:`labels_from_poses`. A row is a camera *frame* where ``pose_x``,
+``pose_y`` and ``pose_yaw`` are all finite; other rows have no frame.
+
+1. *Segments.* Frames are split wherever two consecutive frames are more than ``max_gap``
+   seconds apart; such gaps are never bridged. Segments with fewer than ``median_window``
+   frames or spanning fewer than W samples (below) cannot give labels and are left out.
+2. *Outliers* (a Hampel identifier). Per segment, the running median over
+   ``median_window`` frames (:func:`scipy.ndimage.median_filter`) of x, y and of the unit
+   yaw vector (cos ψ, sin ψ) — which needs no unwrapping, so flips near ±π cannot cause 2π
+   slips — smoothed by the filter of step 3, is a reference track. It is refined twice by
+   adding the smoothed running median of the residuals from it, which removes the lag of
+   one frame that a running median of a moving track shows next to an outlier. A frame is
+   an outlier, and dropped, if its distance from the reference exceeds
+   ``outlier_threshold``·σ_pos or its wrapped yaw residual exceeds
+   ``outlier_threshold``·σ_yaw, σ being 1.4826 times the median absolute residual over all
+   segments (at least :data:`MIN_POSITION_SCALE` and :data:`MIN_YAW_SCALE`). Inlier yaw is
+   unwrapped against the reference.
+3. *Derivative.* The inliers are split into segments again by the ``max_gap`` rule; each is
+   interpolated linearly onto a uniform grid with the recording's step Δ (the median time
+   step) and differentiated by a quadratic Savitzky–Golay filter
+   (:func:`scipy.signal.savgol_filter`) over W samples, W = round(``smoothing_window``/Δ)
+   made odd by adding 1 if even (at least 3). The smoothed yaw rotates ẋ, ẏ into the body
+   frame.
+
+The NaN rule: with h = W // 2, the label at time t is defined if and only if the interval
+[t − h·Δ, t + h·Δ] lies between the first and the last inlier frame of one segment of
+step 3. So a gap longer than ``max_gap`` stays NaN together with h samples on either side,
+shorter gaps are bridged, and so are single dropped outliers.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -63,6 +92,22 @@ def _running_median(values: np.ndarray, size: int) -> np.ndarray:
     return median_filter(values, size=size, mode="nearest")
 
 
+def _smooth_segments(
+    ft: np.ndarray,
+    segments: list[np.ndarray],
+    tracks: Callable[[np.ndarray], Iterable[np.ndarray]],
+    step: float,
+    window: int,
+) -> np.ndarray:
+    """Per frame: the x, y and yaw ``tracks(seg)`` of each segment, smoothed (NaN off segments)."""
+    smoothed = np.full((ft.size, 3), np.nan)
+    for seg in segments:
+        times = ft[seg]
+        for j, track in enumerate(tracks(seg)):
+            smoothed[seg, j] = _smooth_at(times, track, times, step, window)
+    return smoothed
+
+
 def _median_reference(
     ft: np.ndarray,
     fx: np.ndarray,
@@ -74,19 +119,17 @@ def _median_reference(
     window: int,
 ) -> np.ndarray:
     """Per frame: the smoothed running median of x, y and the unit yaw vector (NaN off segments)."""
-    reference = np.full((ft.size, 3), np.nan)
-    for seg in segments:
-        times = ft[seg]
+
+    def tracks(seg: np.ndarray) -> tuple[np.ndarray, ...]:
         sin = _running_median(np.sin(fyaw[seg]), median_window)
         cos = _running_median(np.cos(fyaw[seg]), median_window)
-        tracks = (
+        return (
             _running_median(fx[seg], median_window),
             _running_median(fy[seg], median_window),
             np.unwrap(np.arctan2(sin, cos)),
         )
-        for j, track in enumerate(tracks):
-            reference[seg, j] = _smooth_at(times, track, times, step, window)
-    return reference
+
+    return _smooth_segments(ft, segments, tracks, step, window)
 
 
 def _refine_reference(
@@ -101,18 +144,17 @@ def _refine_reference(
     window: int,
 ) -> np.ndarray:
     """The reference plus the smoothed running median of the residuals from it."""
-    refined = np.full_like(reference, np.nan)
     residuals = (
         fx - reference[:, 0],
         fy - reference[:, 1],
         _wrap(fyaw - reference[:, 2]),
     )
-    for seg in segments:
-        times = ft[seg]
+
+    def tracks(seg: np.ndarray) -> Iterator[np.ndarray]:
         for j, residual in enumerate(residuals):
-            track = reference[seg, j] + _running_median(residual[seg], median_window)
-            refined[seg, j] = _smooth_at(times, track, times, step, window)
-    return refined
+            yield reference[seg, j] + _running_median(residual[seg], median_window)
+
+    return _smooth_segments(ft, segments, tracks, step, window)
 
 
 def _inliers(
@@ -195,33 +237,8 @@ def labels_from_poses(
     """Body-frame velocity labels from camera poses on a recording's sample grid.
 
     A row is a camera *frame* where ``pose_x``, ``pose_y`` and ``pose_yaw`` are all finite;
-    other rows have no frame. The pipeline:
-
-    1. *Segments.* Frames are split wherever two consecutive frames are more than ``max_gap``
-       seconds apart; such gaps are never bridged. Segments with fewer than ``median_window``
-       frames or spanning fewer than W samples (below) cannot give labels and are left out.
-    2. *Outliers* (a Hampel identifier). Per segment, the running median over
-       ``median_window`` frames (:func:`scipy.ndimage.median_filter`) of x, y and of the unit
-       yaw vector (cos ψ, sin ψ) — which needs no unwrapping, so flips near ±π cannot cause 2π
-       slips — smoothed by the filter of step 3, is a reference track. It is refined twice by
-       adding the smoothed running median of the residuals from it, which removes the lag of
-       one frame that a running median of a moving track shows next to an outlier. A frame is
-       an outlier, and dropped, if its distance from the reference exceeds
-       ``outlier_threshold``·σ_pos or its wrapped yaw residual exceeds
-       ``outlier_threshold``·σ_yaw, σ being 1.4826 times the median absolute residual over all
-       segments (at least :data:`MIN_POSITION_SCALE` and :data:`MIN_YAW_SCALE`). Inlier yaw is
-       unwrapped against the reference.
-    3. *Derivative.* The inliers are split into segments again by the ``max_gap`` rule; each is
-       interpolated linearly onto a uniform grid with the recording's step Δ (the median time
-       step) and differentiated by a quadratic Savitzky–Golay filter
-       (:func:`scipy.signal.savgol_filter`) over W samples, W = round(``smoothing_window``/Δ)
-       made odd by adding 1 if even (at least 3). The smoothed yaw rotates ẋ, ẏ into the body
-       frame.
-
-    The NaN rule: with h = W // 2, the label at time t is defined if and only if the interval
-    [t − h·Δ, t + h·Δ] lies between the first and the last inlier frame of one segment of
-    step 3. So a gap longer than ``max_gap`` stays NaN together with h samples on either side,
-    shorter gaps are bridged, and so are single dropped outliers.
+    other rows have no frame. Segments, outliers, derivative and the NaN rule: see the module
+    docstring.
 
     Parameters
     ----------
@@ -272,17 +289,29 @@ def labels_from_poses(
         if seg.size >= median_window and _grid(ft[seg][0], ft[seg][-1], step).size >= window
     ]
     out = np.full((t.size, 3), np.nan)
-    if not segments:
-        return pd.DataFrame(out, columns=list(LABEL_COLUMNS), index=index)
+    if segments:
+        reference = _median_reference(ft, fx, fy, fyaw, segments, median_window, step, window)
+        for _ in range(_REFINEMENTS):
+            reference = _refine_reference(
+                ft, fx, fy, fyaw, reference, segments, median_window, step, window
+            )
+        inlier, unwrapped = _inliers(fx, fy, fyaw, reference, outlier_threshold)
+        frames_in = (ft[inlier], fx[inlier], fy[inlier], unwrapped[inlier])
+        _differentiate(t, frames_in, max_gap, step, window, out)
+    return pd.DataFrame(out, columns=list(LABEL_COLUMNS), index=index)
 
-    reference = _median_reference(ft, fx, fy, fyaw, segments, median_window, step, window)
-    for _ in range(_REFINEMENTS):
-        reference = _refine_reference(
-            ft, fx, fy, fyaw, reference, segments, median_window, step, window
-        )
-    inlier, unwrapped = _inliers(fx, fy, fyaw, reference, outlier_threshold)
 
-    it, ix, iy, iyaw = ft[inlier], fx[inlier], fy[inlier], unwrapped[inlier]
+def _differentiate(
+    t: np.ndarray,
+    frames: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    max_gap: float,
+    step: float,
+    window: int,
+    out: np.ndarray,
+) -> None:
+    """Step 3 of :func:`labels_from_poses`: write ``vx, vy, wz`` of the inlier ``frames``
+    (time, x, y, unwrapped yaw) into ``out`` on the rows of ``t`` that the NaN rule defines."""
+    it, ix, iy, iyaw = frames
     half = window // 2
     tolerance = 1e-6 * step
     for seg in _segments(it, max_gap):
@@ -302,7 +331,6 @@ def labels_from_poses(
         rows = (t >= grid[inner][0] - tolerance) & (t <= grid[inner][-1] + tolerance)
         for j, values in enumerate((cos * dx + sin * dy, -sin * dx + cos * dy, dyaw)):
             out[rows, j] = np.interp(t[rows], grid[inner], values[inner])
-    return pd.DataFrame(out, columns=list(LABEL_COLUMNS), index=index)
 
 
 def labels_from_pose_table(

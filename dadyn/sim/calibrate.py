@@ -1,7 +1,7 @@
 """The figures of docs/simulator.md: speeds, label errors, sensor noise and the domain gap.
 
-Run ``python -m dadyn.sim.calibrate`` to print every table of the document (it simulates a few
-minutes per robot; about a minute in all).
+Run ``python -m dadyn.sim.calibrate ucat microcat`` to print every table of the document for two
+simulated robot plugins, found through the robot registry (it simulates a few minutes per robot).
 """
 
 from __future__ import annotations
@@ -299,22 +299,30 @@ def markdown(table: pd.DataFrame, digits: int = 4) -> str:
     return "\n".join([head, rule, *body])
 
 
-def main() -> None:
-    """Print the tables of docs/simulator.md."""
-    from dadyn.sim.gap import feature_gap
-    from dadyn_microcat import MICROCAT_DESCRIPTOR
-    from dadyn_microcat.hydrodynamics import MICROCAT_HYDRO
-    from dadyn_ucat import UCAT_DESCRIPTOR
-    from dadyn_ucat.hydrodynamics import UCAT_HYDRO
+def main(argv: Sequence[str] | None = None) -> None:
+    """Print the tables of docs/simulator.md for a source and a target simulated robot."""
+    import argparse
 
-    robots = [(UCAT_DESCRIPTOR, UCAT_HYDRO), (MICROCAT_DESCRIPTOR, MICROCAT_HYDRO)]
+    from dadyn.sim.gap import feature_gap
+    from dadyn.sim.robot import simulated_robot
+
+    parser = argparse.ArgumentParser(prog="python -m dadyn.sim.calibrate", description=main.__doc__)
+    parser.add_argument("source", help="simulated robot plugin name, e.g. ucat")
+    parser.add_argument("target", help="simulated robot plugin name, e.g. microcat")
+    args = parser.parse_args(argv)
+    try:
+        plugins = [simulated_robot(args.source), simulated_robot(args.target)]
+    except ValueError as exc:
+        parser.error(str(exc))
+    robots = [(p.descriptor(), p.hydrodynamics()) for p in plugins]
+    names = " vs ".join(d.name for d, _ in robots)
     print("## Speeds\n")
     print(markdown(pd.concat([speed_table(d, h) for d, h in robots])))
     print("\n## Label errors (RMSE)\n")
     print(markdown(pd.concat([label_errors(d, h) for d, h in robots])))
     print("\n## Sensor noise\n")
     print(markdown(pd.concat([sensor_noise(d, h) for d, h in robots])))
-    print("\n## Gap (two-sample KS per feature, U-CAT vs Micro-CAT, 20 min each)\n")
+    print(f"\n## Gap (two-sample KS per feature, {names}, 20 min each)\n")
     a, b = gap_recordings(robots, minutes=20.0, seed=0)
     print(markdown(feature_gap(a, b)))
 

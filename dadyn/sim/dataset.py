@@ -106,18 +106,16 @@ def dataset_key(
     sensor_model: SensorModel = DEFAULT_SENSOR_MODEL,
 ) -> str:
     """Hash of everything that decides a dataset: robot, physics, version, settings, plan."""
-    from dadyn.sim.simulate import config_hash
+    from dadyn.sim.simulate import config_hash, short_hash
 
-    blob = json.dumps(
+    return short_hash(
         {
             "config": config_hash(descriptor, hydro, settings, sensor_model),
             "seed": seed,
             "minutes": minutes,
             "plan": [asdict(p) for p in dataset_plan(minutes, seed, robot=descriptor.name)],
-        },
-        sort_keys=True,
+        }
     )
-    return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
 def cache_root() -> Path:
@@ -214,13 +212,7 @@ def simulate_dataset(
     plan = dataset_plan(minutes, seed, robot=descriptor.name)
     paths = [out / f"{p.recording_id}.parquet" for p in plan]
     if not force:
-        existing = [q for p in paths for q in (p, p.with_suffix(".json")) if q.exists()] + (
-            [out / MANIFEST] if (out / MANIFEST).exists() else []
-        )
-        if existing:
-            from dadyn.atomic import exists_error
-
-            raise exists_error(*existing)
+        _refuse_existing(out, paths)
     out.mkdir(parents=True, exist_ok=True)
     tasks = [
         (descriptor, hydro, p, path, force, settings, sensor_model)
@@ -234,26 +226,40 @@ def simulate_dataset(
         warm_up(descriptor, hydro, settings)
         with ProcessPoolExecutor(max_workers=workers, mp_context=_context()) as pool:
             list(pool.map(_simulate_one, [tasks[i] for i in order]))
+    key = dataset_key(
+        descriptor, hydro, minutes=minutes, seed=seed, settings=settings, sensor_model=sensor_model
+    )
+    _write_manifest(out, descriptor.name, seed=seed, minutes=minutes, key=key, plan=plan)
+    return paths
+
+
+def _refuse_existing(out: Path, paths: list[Path]) -> None:
+    """Raise :class:`FileExistsError` naming every recording, sidecar or manifest in the way."""
+    existing = [q for p in paths for q in (p, p.with_suffix(".json")) if q.exists()] + (
+        [out / MANIFEST] if (out / MANIFEST).exists() else []
+    )
+    if existing:
+        from dadyn.atomic import exists_error
+
+        raise exists_error(*existing)
+
+
+def _write_manifest(
+    out: Path, robot: str, *, seed: int, minutes: float, key: str, plan: list[PlannedRecording]
+) -> None:
+    """Write ``dataset.json`` (robot, simulator version, seed, minutes, key, plan), last."""
     manifest = {
-        "robot": descriptor.name,
+        "robot": robot,
         "simulator": "dadyn.sim",
         "sim_version": SIM_VERSION,
         "seed": seed,
         "minutes": minutes,
-        "key": dataset_key(
-            descriptor,
-            hydro,
-            minutes=minutes,
-            seed=seed,
-            settings=settings,
-            sensor_model=sensor_model,
-        ),
+        "key": key,
         "recordings": [asdict(p) for p in plan],
     }
     from dadyn.atomic import atomic_write_text
 
     atomic_write_text(out / MANIFEST, json.dumps(manifest, indent=2) + "\n", force=True)
-    return paths
 
 
 def default_dataset(

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from abc import abstractmethod
 from pathlib import Path
+from typing import Any, ClassVar
 
 from pydantic import Field
 
 from dadyn.data.recording import Recording
 from dadyn.plugin import PluginConfig
-from dadyn.robot import Robot
+from dadyn.robot import Robot, RobotDescriptor
 from dadyn.sim.params import HydroParams
 
 
@@ -50,3 +51,42 @@ class SimulatedRobot(Robot):
             minutes=self.config.minutes,
             cache_dir=cache_dir,
         )
+
+
+class FixedSimulatedRobot(SimulatedRobot):
+    """A simulated robot given by two constants: subclasses set ``robot_descriptor`` and
+    ``robot_hydro`` (the built-in robots' descriptor and hydrodynamics modules)."""
+
+    robot_descriptor: ClassVar[RobotDescriptor]
+    robot_hydro: ClassVar[HydroParams]
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        missing = [a for a in ("robot_descriptor", "robot_hydro") if not hasattr(cls, a)]
+        if missing:
+            raise TypeError(f"{cls.__name__} must set the class attribute(s) {', '.join(missing)}")
+
+    def descriptor(self) -> RobotDescriptor:
+        return self.robot_descriptor
+
+    def hydrodynamics(self) -> HydroParams:
+        return self.robot_hydro
+
+
+def simulated_robot(name: str) -> SimulatedRobot:
+    """The robot plugin ``name`` from the robot registry, checked to be a simulated one.
+
+    Raises
+    ------
+    ValueError
+        No such robot plugin, or it has no hydrodynamic parameters to simulate with.
+    """
+    from dadyn.registry import PluginError, registry
+
+    try:
+        plugin = registry("robots").create(name)
+    except PluginError as exc:
+        raise ValueError(str(exc)) from None
+    if not isinstance(plugin, SimulatedRobot):
+        raise ValueError(f"robot {name!r} is not simulated: it has no hydrodynamic parameters")
+    return plugin

@@ -58,16 +58,20 @@ def config_hash(
     sensor_model: SensorModel = DEFAULT_SENSOR_MODEL,
 ) -> str:
     """A short hash of everything but the seed and program that decides a simulated recording."""
-    blob = json.dumps(
+    return short_hash(
         {
             "sim_version": SIM_VERSION,
             "descriptor": descriptor.model_dump(mode="json"),
             "hydro": hydro.model_dump(mode="json"),
             "settings": settings.model_dump(mode="json"),
             "sensor_model": sensor_model.model_dump(mode="json"),
-        },
-        sort_keys=True,
+        }
     )
+
+
+def short_hash(payload: object) -> str:
+    """16 hex digits of the SHA-256 of ``payload`` as key-sorted JSON (cache and config keys)."""
+    blob = json.dumps(payload, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 

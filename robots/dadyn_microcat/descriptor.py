@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from dadyn.fin_layout import cat_fin_layout
+from dadyn.fin_layout import cat_descriptor
 from dadyn.robot import (
     CameraSpec,
     ImuSpec,
     PressureSpec,
-    RobotDescriptor,
     SensorSuite,
     deg,
     deg_per_hour,
@@ -16,20 +15,16 @@ from dadyn.robot import (
     milli_g,
 )
 
-MICROCAT_DESCRIPTOR = RobotDescriptor(
+MICROCAT_DESCRIPTOR = cat_descriptor(
     name="microcat",
     description="Micro-CAT: 1.5 kg four-fin sibling of U-CAT, TalTech (target robot)",
     mass=1.5,  # [P]
     length=0.15,  # [P]
     hull_diameter=0.10,  # [P]
-    fins=cat_fin_layout(
-        length=0.15,
-        diameter=0.10,
-        fin_area=0.005,  # [P]
-        fin_length=0.11,  # [P]
-        amplitude_max=0.96,  # [P]
-        frequency_range=(0.5, 3.0),  # [E]
-    ),
+    fin_area=0.005,  # [P]
+    fin_length=0.11,  # [P]
+    amplitude_max=0.96,  # [P]
+    frequency_range=(0.5, 3.0),  # [E]
     sensors=SensorSuite(
         imu=ImuSpec(
             model="TDK ICM-20608-G",

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from dadyn.fin_layout import cat_fin_layout
+from dadyn.fin_layout import cat_descriptor
 from dadyn.robot import (
     CameraSpec,
     ImuSpec,
     PressureSpec,
-    RobotDescriptor,
     SensorSuite,
     deg,
     deg_per_hour,
@@ -16,20 +15,16 @@ from dadyn.robot import (
     milli_g,
 )
 
-UCAT_DESCRIPTOR = RobotDescriptor(
+UCAT_DESCRIPTOR = cat_descriptor(
     name="ucat",
     description="U-CAT: four-fin biomimetic underwater robot, TalTech (source robot)",
     mass=22.0,  # [P]
     length=0.50,  # [P]
     hull_diameter=0.25,  # [P]
-    fins=cat_fin_layout(
-        length=0.50,
-        diameter=0.25,
-        fin_area=0.020,  # [P]
-        fin_length=0.20,  # [P]
-        amplitude_max=1.25,  # [P]
-        frequency_range=(0.3, 2.3),  # [E]
-    ),
+    fin_area=0.020,  # [P]
+    fin_length=0.20,  # [P]
+    amplitude_max=1.25,  # [P]
+    frequency_range=(0.3, 2.3),  # [E]
     sensors=SensorSuite(
         imu=ImuSpec(
             model="Microstrain 3DM-CX5",

@@ -2,20 +2,14 @@
 
 from __future__ import annotations
 
-from dadyn.robot import RobotDescriptor
-from dadyn.sim.params import HydroParams
-from dadyn.sim.robot import SimulatedRobot
+from dadyn.sim.robot import FixedSimulatedRobot
 from dadyn_ucat.descriptor import UCAT_DESCRIPTOR
 from dadyn_ucat.hydrodynamics import UCAT_HYDRO
 
 
-class UCat(SimulatedRobot):
+class UCat(FixedSimulatedRobot):
     """U-CAT, simulated by default, or read from ``data_dir`` when it holds real logs."""
 
     name = "ucat"
-
-    def descriptor(self) -> RobotDescriptor:
-        return UCAT_DESCRIPTOR
-
-    def hydrodynamics(self) -> HydroParams:
-        return UCAT_HYDRO
+    robot_descriptor = UCAT_DESCRIPTOR
+    robot_hydro = UCAT_HYDRO

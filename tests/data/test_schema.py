@@ -25,18 +25,8 @@ from dadyn.data.schema import (
 
 
 def test_sensor_columns_follow_the_design() -> None:
-    assert SENSOR_COLUMNS == (
-        "time",
-        "pressure",
-        "roll",
-        "pitch",
-        "yaw",
-        "gyro_x",
-        "gyro_y",
-        "gyro_z",
-        "acc_x",
-        "acc_y",
-        "acc_z",
+    assert " ".join(SENSOR_COLUMNS) == (
+        "time pressure roll pitch yaw gyro_x gyro_y gyro_z acc_x acc_y acc_z"
     )
     assert LABEL_COLUMNS == ("vx", "vy", "wz")
     assert POSE_COLUMNS == ("pose_x", "pose_y", "pose_yaw")

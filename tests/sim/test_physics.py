@@ -162,36 +162,57 @@ def test_full_model_loses_little_speed_to_fin_oscillation(
     assert 0.8 * u0 < u <= 1.001 * u0
 
 
-def _energy(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
+def _energy(sim: Simulation) -> np.ndarray:
+    """Mechanical energy per sample: ``½ νᵀ M ν`` plus the restoring potential."""
     m, body = sim.motion, sim.body
-    kinetic = 0.5 * np.einsum("ni,ij,nj->n", m.nu, body.m, m.nu)
-    r33 = 1.0 - 2.0 * (m.quat[:, 1] ** 2 + m.quat[:, 2] ** 2)
-    potential = body.weight * (-body.r_g[2]) * (1.0 - r33)
-    return kinetic, potential
+    return body.kinetic_energy(m.nu) + body.potential_energy(m.rotation()[:, 2, 2])
 
 
-def test_with_thrust_cut_kinetic_energy_only_decreases(
+def test_energy_of_pure_surge_is_half_total_mass_u_squared(
     robot: tuple[RobotDescriptor, HydroParams],
 ) -> None:
-    """Pure surge stays pure surge; its ½ νᵀ M ν (with added mass) falls at every sample."""
+    """``½ νᵀ M ν`` of pure surge is ½ (m + A₁₁) u², A₁₁ from Lamb's k₁ and the hull volume."""
     descriptor, hydro = robot
-    nu0 = np.array([0.4, 0.0, 0.0, 0.0, 0.0, 0.0])
-    kinetic, _ = _energy(_run(descriptor, hydro, seconds=20.0, nu0=nu0))
-    assert kinetic[-1] < 0.2 * kinetic[0]
-    assert np.all(np.diff(kinetic) <= 1e-12 * kinetic[0])
+    body, _ = vehicle(descriptor, hydro, NO_DEPTH_HOLD.blade_elements)
+    u = 0.3
+    expected = 0.5 * (descriptor.mass + _lamb_a11(descriptor, hydro.rho)) * u * u
+    energy = body.kinetic_energy(np.array([u, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    assert float(energy) == pytest.approx(expected, rel=1e-12)
 
 
+def test_restoring_potential_is_weight_times_bg_times_one_minus_cos_tilt(
+    robot: tuple[RobotDescriptor, HydroParams],
+) -> None:
+    descriptor, hydro = robot
+    body, _ = vehicle(descriptor, hydro, NO_DEPTH_HOLD.blade_elements)
+    tilt = np.radians([0.0, 10.0, 90.0])
+    expected = descriptor.mass * G0 * hydro.bg * (1.0 - np.cos(tilt))
+    np.testing.assert_allclose(body.potential_energy(np.cos(tilt)), expected, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("nu0", "per_length", "tol"),
+    [
+        ((0.4, 0.0, 0.0, 0.0, 0.0, 0.0), False, 1e-12),
+        ((0.2, 0.1, -0.1, 0.4, -0.2, 0.3), True, 1e-10),
+    ],
+    ids=["pure-surge", "tumbling"],
+)
 def test_with_thrust_cut_mechanical_energy_only_decreases(
     robot: tuple[RobotDescriptor, HydroParams],
+    nu0: tuple[float, ...],
+    per_length: bool,
+    tol: float,
 ) -> None:
-    """A tumbling start: ½ νᵀ M ν plus the restoring potential W·BG·(1 − cos tilt) never grows."""
+    """Thrust cut from a moving start (rotation rates in body lengths when ``per_length``):
+    ½ νᵀ M ν plus W·BG·(1 − cos tilt) falls below a fifth and never grows."""
     descriptor, hydro = robot
-    scale = descriptor.length
-    nu0 = np.array([1.0, 0.5, -0.5, 2.0 / scale, -1.0 / scale, 1.5 / scale]) * 0.2
-    kinetic, potential = _energy(_run(descriptor, hydro, seconds=20.0, nu0=nu0))
-    total = kinetic + potential
+    start = np.array(nu0)
+    if per_length:
+        start[3:] /= descriptor.length
+    total = _energy(_run(descriptor, hydro, seconds=20.0, nu0=start))
     assert total[-1] < 0.2 * total[0]
-    assert np.all(np.diff(total) <= 1e-10 * total[0])
+    assert np.all(np.diff(total) <= tol * total[0])
 
 
 def test_without_damping_mechanical_energy_is_conserved(
@@ -201,8 +222,7 @@ def test_without_damping_mechanical_energy_is_conserved(
     descriptor, hydro = robot
     scale = descriptor.length
     nu0 = np.array([1.0, 0.5, -0.5, 2.0 / scale, -1.0 / scale, 1.5 / scale]) * 0.2
-    kinetic, potential = _energy(_run(descriptor, undamped(hydro), seconds=10.0, nu0=nu0))
-    total = kinetic + potential
+    total = _energy(_run(descriptor, undamped(hydro), seconds=10.0, nu0=nu0))
     assert np.abs(total - total[0]).max() < 1e-6 * total[0]
 
 
