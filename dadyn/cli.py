@@ -311,16 +311,14 @@ def simulate(
     import time
 
     from dadyn.sim.dataset import simulate_dataset
-    from dadyn.sim.robot import SimulatedRobot
+    from dadyn.sim.robot import simulated_robot
 
     if minutes <= 0:
         raise fail(f"--minutes must be positive, got {minutes:g}")
     try:
-        plugin = registry("robots").create(robot)
-    except PluginError as exc:
+        plugin = simulated_robot(robot)
+    except ValueError as exc:
         raise fail(str(exc)) from None
-    if not isinstance(plugin, SimulatedRobot):
-        raise fail(f"robot {robot!r} is not simulated: it has no hydrodynamic parameters")
     started = time.perf_counter()
     try:
         paths = simulate_dataset(

@@ -17,8 +17,9 @@ the two lateral fins give mirror-image thrust and no yaw; both vertical fins tur
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from dadyn.robot import FinSpec, RobotDescriptor, SensorSuite
+from dadyn.robot import FinSpec, RobotDescriptor
 
 
 def cat_fin_layout(
@@ -100,37 +101,26 @@ def cat_fin_layout(
 
 def cat_descriptor(
     *,
-    name: str,
-    description: str,
-    mass: float,
-    length: float,
-    hull_diameter: float,
     fin_area: float,
     fin_length: float,
     amplitude_max: float,
     frequency_range: tuple[float, float],
-    sensors: SensorSuite,
-    sample_rate: float,
+    **fields: Any,
 ) -> RobotDescriptor:
-    """A CAT-family robot: its hull, the :func:`cat_fin_layout` scaled to that hull, its sensors.
+    """A CAT-family robot: ``RobotDescriptor(**fields)`` with the :func:`cat_fin_layout` fins.
 
-    The fin roots are placed from the same ``length`` and ``hull_diameter`` the descriptor
-    records, so the two cannot disagree.
+    The fin roots are placed from the ``length`` and ``hull_diameter`` in ``fields``, the same
+    figures the descriptor records, so the two cannot disagree.
     """
-    return RobotDescriptor(
-        name=name,
-        description=description,
-        mass=mass,
-        length=length,
-        hull_diameter=hull_diameter,
-        fins=cat_fin_layout(
-            length=length,
-            diameter=hull_diameter,
-            fin_area=fin_area,
-            fin_length=fin_length,
-            amplitude_max=amplitude_max,
-            frequency_range=frequency_range,
-        ),
-        sensors=sensors,
-        sample_rate=sample_rate,
+    missing = [k for k in ("length", "hull_diameter") if k not in fields]
+    if missing:
+        raise TypeError(f"cat_descriptor needs the hull's {' and '.join(missing)}")
+    fins = cat_fin_layout(
+        length=fields["length"],
+        diameter=fields["hull_diameter"],
+        fin_area=fin_area,
+        fin_length=fin_length,
+        amplitude_max=amplitude_max,
+        frequency_range=frequency_range,
     )
+    return RobotDescriptor(fins=fins, **fields)

@@ -124,22 +124,15 @@ def test_robot_plugins_give_their_descriptor() -> None:
 
 def test_cat_descriptor_places_the_fins_on_its_own_hull() -> None:
     """Fin roots at ±0.3·length on the hull surface, from the descriptor's own dimensions."""
-    d = cat_descriptor(
-        name="cat",
-        description="",
-        mass=3.0,
-        length=0.4,
-        hull_diameter=0.16,
-        fin_area=0.01,
-        fin_length=0.1,
-        amplitude_max=1.0,
-        frequency_range=(0.5, 2.0),
-        sensors=UCAT_DESCRIPTOR.sensors,
-        sample_rate=50.0,
-    )
+    fields = {**UCAT_DESCRIPTOR.model_dump(exclude={"fins"}), "length": 0.4, "hull_diameter": 0.16}
+    fin = {"fin_area": 0.01, "fin_length": 0.1, "amplitude_max": 1.0, "frequency_range": (0.5, 2.0)}
+    d = cat_descriptor(**fin, **fields)
     assert sorted({f.position[0] for f in d.fins}) == pytest.approx([-0.12, 0.12])
     assert all(math.hypot(f.position[1], f.position[2]) == pytest.approx(0.08) for f in d.fins)
     assert {f.amplitude_range for f in d.fins} == {(0.0, 1.0)}
+    del fields["hull_diameter"]
+    with pytest.raises(TypeError, match="cat_descriptor needs the hull's hull_diameter"):
+        cat_descriptor(**fin, **fields)
 
 
 def test_fixed_simulated_robot_needs_both_constants() -> None:
