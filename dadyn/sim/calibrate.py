@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -27,17 +26,6 @@ from dadyn.sim.simulate import Simulation, sensor_table, simulate_motion, stream
 
 PAPER_TARGET_RMSE = {"vx": 0.033, "vy": 0.027, "wz": 0.10}
 """The paper's target-only RMSE (Micro-CAT): the scale the label noise is judged against."""
-
-
-@dataclass(frozen=True)
-class Speed:
-    """Steady forward speed at one gait: simulated (cycle mean) and closed form."""
-
-    amp: float
-    freq: float
-    simulated: float
-    closed_form: float
-    body_lengths: float
 
 
 def closed_form_speed(
@@ -71,8 +59,8 @@ def steady_speed(
     freq: float,
     seconds: float = 60.0,
     settings: SimSettings = DEFAULT_SETTINGS,
-) -> Speed:
-    """Simulated cycle-mean surge speed after ``seconds`` of a constant forward gait."""
+) -> float:
+    """Simulated cycle-mean surge speed after ``seconds`` of a constant forward gait [m/s]."""
     program = steady_program(descriptor, duration=seconds, amp=amp, freq=freq)
     sim = simulate_motion(
         descriptor,
@@ -83,14 +71,7 @@ def steady_speed(
     m = sim.motion
     cycles = max(1, math.floor(0.3 * seconds * freq))
     window = m.time >= m.time[-1] - cycles / freq
-    u = float(m.nu[window, 0].mean())
-    return Speed(
-        amp=amp,
-        freq=freq,
-        simulated=u,
-        closed_form=closed_form_speed(descriptor, hydro, amp, freq),
-        body_lengths=u / descriptor.length,
-    )
+    return float(m.nu[window, 0].mean())
 
 
 def speed_table(descriptor: RobotDescriptor, hydro: HydroParams) -> pd.DataFrame:
@@ -100,15 +81,16 @@ def speed_table(descriptor: RobotDescriptor, hydro: HydroParams) -> pd.DataFrame
     f_lo, f_hi = fin.frequency_range
     rows = []
     for frac_a, frac_f in ((0.5, 0.25), (0.75, 0.5), (1.0, 0.75), (1.0, 1.0)):
-        s = steady_speed(descriptor, hydro, amp=frac_a * a_max, freq=f_lo + frac_f * (f_hi - f_lo))
+        amp, freq = frac_a * a_max, f_lo + frac_f * (f_hi - f_lo)
+        u = steady_speed(descriptor, hydro, amp=amp, freq=freq)
         rows.append(
             {
                 "robot": descriptor.name,
-                "A [rad]": s.amp,
-                "f [Hz]": s.freq,
-                "u sim [m/s]": s.simulated,
-                "u closed form [m/s]": s.closed_form,
-                "BL/s": s.body_lengths,
+                "A [rad]": amp,
+                "f [Hz]": freq,
+                "u sim [m/s]": u,
+                "u closed form [m/s]": closed_form_speed(descriptor, hydro, amp, freq),
+                "BL/s": u / descriptor.length,
             }
         )
     return pd.DataFrame(rows)

@@ -78,6 +78,29 @@ def kernel_model(body: BodyModel, hydro: HydroParams) -> KernelModel:
     )
 
 
+@njit(cache=True, inline="always")
+def _add_point_force(
+    wrench: tuple[float, float, float, float, float, float],
+    k: float,
+    dx: float,
+    dy: float,
+    dz: float,
+    rx: float,
+    ry: float,
+    rz: float,
+) -> tuple[float, float, float, float, float, float]:
+    """``wrench`` (force, moment about the origin) plus a force ``k·d`` acting at ``r``."""
+    fx, fy, fz, mx, my, mz = wrench
+    return (
+        fx + k * dx,
+        fy + k * dy,
+        fz + k * dz,
+        mx + k * (ry * dz - rz * dy),
+        my + k * (rz * dx - rx * dz),
+        mz + k * (rx * dy - ry * dx),
+    )
+
+
 @njit(cache=True)
 def rhs(x: np.ndarray, cmd: np.ndarray, model: tuple, xdot: np.ndarray) -> None:
     """Write ``ẋ`` into ``xdot``.
@@ -144,12 +167,9 @@ def rhs(x: np.ndarray, cmd: np.ndarray, model: tuple, xdot: np.ndarray) -> None:
             factor = 1.0 - u_par * k_j / adv
             if factor > 0.0:
                 thrust = k_t * thd * thd * factor
-        fx += thrust * dx
-        fy += thrust * dy
-        fz += thrust * dz
-        mx += thrust * (ry * dz - rz * dy)
-        my += thrust * (rz * dx - rx * dz)
-        mz += thrust * (rx * dy - ry * dx)
+        fx, fy, fz, mx, my, mz = _add_point_force(
+            (fx, fy, fz, mx, my, mz), thrust, dx, dy, dz, rx, ry, rz
+        )
 
         dn = dx * nx + dy * ny + dz * nz
         a0 = vrx * nx + vry * ny + vrz * nz - u_par * dn
@@ -172,12 +192,9 @@ def rhs(x: np.ndarray, cmd: np.ndarray, model: tuple, xdot: np.ndarray) -> None:
         my += s0 * (rz * nx - rx * nz) + s1 * (ez * nx - ex * nz)
         mz += s0 * (rx * ny - ry * nx) + s1 * (ex * ny - ey * nx)
         fe = k_a * thd * thd * fin_k[i, 4]
-        fx += fe * ex
-        fy += fe * ey
-        fz += fe * ez
-        mx += fe * (ry * ez - rz * ey)
-        my += fe * (rz * ex - rx * ez)
-        mz += fe * (rx * ey - ry * ex)
+        fx, fy, fz, mx, my, mz = _add_point_force(
+            (fx, fy, fz, mx, my, mz), fe, ex, ey, ez, rx, ry, rz
+        )
 
     a_x = m[0, 0] * u + m[0, 1] * v + m[0, 2] * w + m[0, 3] * p + m[0, 4] * q + m[0, 5] * r
     a_y = m[1, 0] * u + m[1, 1] * v + m[1, 2] * w + m[1, 3] * p + m[1, 4] * q + m[1, 5] * r

@@ -11,6 +11,7 @@ from scipy.optimize import brentq
 
 from dadyn.robot import G0, RobotDescriptor
 from dadyn.sim.body import lamb_coefficients
+from dadyn.sim.calibrate import closed_form_speed
 from dadyn.sim.params import HydroParams, SimSettings
 from dadyn.sim.scenarios import make_program, steady_program
 from dadyn.sim.simulate import Simulation, initial_state, simulate_motion, vehicle
@@ -120,6 +121,20 @@ def _closed_form_speed(
         return thrust - x_u * u - x_uu * u * u
 
     return brentq(excess, 0.0, 10.0)
+
+
+@pytest.mark.parametrize(("amp_frac", "f_frac"), [(0.5, 0.25), (1.0, 1.0)])
+def test_calibration_closed_form_speed_matches_the_independent_balance(
+    robot: tuple[RobotDescriptor, HydroParams], amp_frac: float, f_frac: float
+) -> None:
+    """The docs' "closed form" column (body model, fin geometry) equals the balance above."""
+    descriptor, hydro = robot
+    fin = descriptor.fins[0]
+    amp = amp_frac * fin.amplitude_range[1]
+    f = fin.frequency_range[0] + f_frac * (fin.frequency_range[1] - fin.frequency_range[0])
+    assert closed_form_speed(descriptor, hydro, amp, f) == pytest.approx(
+        _closed_form_speed(descriptor, hydro, amp, f), rel=1e-9
+    )
 
 
 def _cycle_mean_speed(sim: Simulation, f: float, cycles: int = 20) -> float:
