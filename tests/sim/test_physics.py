@@ -11,6 +11,7 @@ from scipy.optimize import brentq
 
 from dadyn.robot import G0, RobotDescriptor
 from dadyn.sim.body import lamb_coefficients
+from dadyn.sim.calibrate import closed_form_speed
 from dadyn.sim.params import HydroParams, SimSettings
 from dadyn.sim.scenarios import make_program, steady_program
 from dadyn.sim.simulate import Simulation, initial_state, simulate_motion, vehicle
@@ -122,6 +123,20 @@ def _closed_form_speed(
     return brentq(excess, 0.0, 10.0)
 
 
+@pytest.mark.parametrize(("amp_frac", "f_frac"), [(0.5, 0.25), (1.0, 1.0)])
+def test_calibration_closed_form_speed_matches_the_independent_balance(
+    robot: tuple[RobotDescriptor, HydroParams], amp_frac: float, f_frac: float
+) -> None:
+    """The docs' "closed form" column (body model, fin geometry) equals the balance above."""
+    descriptor, hydro = robot
+    fin = descriptor.fins[0]
+    amp = amp_frac * fin.amplitude_range[1]
+    f = fin.frequency_range[0] + f_frac * (fin.frequency_range[1] - fin.frequency_range[0])
+    assert closed_form_speed(descriptor, hydro, amp, f) == pytest.approx(
+        _closed_form_speed(descriptor, hydro, amp, f), rel=1e-9
+    )
+
+
 def _cycle_mean_speed(sim: Simulation, f: float, cycles: int = 20) -> float:
     m = sim.motion
     last = m.time >= m.time[-1] - cycles / f
@@ -162,36 +177,57 @@ def test_full_model_loses_little_speed_to_fin_oscillation(
     assert 0.8 * u0 < u <= 1.001 * u0
 
 
-def _energy(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
+def _energy(sim: Simulation) -> np.ndarray:
+    """Mechanical energy per sample: ``½ νᵀ M ν`` plus the restoring potential."""
     m, body = sim.motion, sim.body
-    kinetic = 0.5 * np.einsum("ni,ij,nj->n", m.nu, body.m, m.nu)
-    r33 = 1.0 - 2.0 * (m.quat[:, 1] ** 2 + m.quat[:, 2] ** 2)
-    potential = body.weight * (-body.r_g[2]) * (1.0 - r33)
-    return kinetic, potential
+    return body.kinetic_energy(m.nu) + body.potential_energy(m.rotation()[:, 2, 2])
 
 
-def test_with_thrust_cut_kinetic_energy_only_decreases(
+def test_energy_of_pure_surge_is_half_total_mass_u_squared(
     robot: tuple[RobotDescriptor, HydroParams],
 ) -> None:
-    """Pure surge stays pure surge; its ½ νᵀ M ν (with added mass) falls at every sample."""
+    """``½ νᵀ M ν`` of pure surge is ½ (m + A₁₁) u², A₁₁ from Lamb's k₁ and the hull volume."""
     descriptor, hydro = robot
-    nu0 = np.array([0.4, 0.0, 0.0, 0.0, 0.0, 0.0])
-    kinetic, _ = _energy(_run(descriptor, hydro, seconds=20.0, nu0=nu0))
-    assert kinetic[-1] < 0.2 * kinetic[0]
-    assert np.all(np.diff(kinetic) <= 1e-12 * kinetic[0])
+    body, _ = vehicle(descriptor, hydro, NO_DEPTH_HOLD.blade_elements)
+    u = 0.3
+    expected = 0.5 * (descriptor.mass + _lamb_a11(descriptor, hydro.rho)) * u * u
+    energy = body.kinetic_energy(np.array([u, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    assert float(energy) == pytest.approx(expected, rel=1e-12)
 
 
+def test_restoring_potential_is_weight_times_bg_times_one_minus_cos_tilt(
+    robot: tuple[RobotDescriptor, HydroParams],
+) -> None:
+    descriptor, hydro = robot
+    body, _ = vehicle(descriptor, hydro, NO_DEPTH_HOLD.blade_elements)
+    tilt = np.radians([0.0, 10.0, 90.0])
+    expected = descriptor.mass * G0 * hydro.bg * (1.0 - np.cos(tilt))
+    np.testing.assert_allclose(body.potential_energy(np.cos(tilt)), expected, rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("nu0", "per_length", "tol"),
+    [
+        ((0.4, 0.0, 0.0, 0.0, 0.0, 0.0), False, 1e-12),
+        ((0.2, 0.1, -0.1, 0.4, -0.2, 0.3), True, 1e-10),
+    ],
+    ids=["pure-surge", "tumbling"],
+)
 def test_with_thrust_cut_mechanical_energy_only_decreases(
     robot: tuple[RobotDescriptor, HydroParams],
+    nu0: tuple[float, ...],
+    per_length: bool,
+    tol: float,
 ) -> None:
-    """A tumbling start: ½ νᵀ M ν plus the restoring potential W·BG·(1 − cos tilt) never grows."""
+    """Thrust cut from a moving start (rotation rates in body lengths when ``per_length``):
+    ½ νᵀ M ν plus W·BG·(1 − cos tilt) falls below a fifth and never grows."""
     descriptor, hydro = robot
-    scale = descriptor.length
-    nu0 = np.array([1.0, 0.5, -0.5, 2.0 / scale, -1.0 / scale, 1.5 / scale]) * 0.2
-    kinetic, potential = _energy(_run(descriptor, hydro, seconds=20.0, nu0=nu0))
-    total = kinetic + potential
+    start = np.array(nu0)
+    if per_length:
+        start[3:] /= descriptor.length
+    total = _energy(_run(descriptor, hydro, seconds=20.0, nu0=start))
     assert total[-1] < 0.2 * total[0]
-    assert np.all(np.diff(total) <= 1e-10 * total[0])
+    assert np.all(np.diff(total) <= tol * total[0])
 
 
 def test_without_damping_mechanical_energy_is_conserved(
@@ -201,8 +237,7 @@ def test_without_damping_mechanical_energy_is_conserved(
     descriptor, hydro = robot
     scale = descriptor.length
     nu0 = np.array([1.0, 0.5, -0.5, 2.0 / scale, -1.0 / scale, 1.5 / scale]) * 0.2
-    kinetic, potential = _energy(_run(descriptor, undamped(hydro), seconds=10.0, nu0=nu0))
-    total = kinetic + potential
+    total = _energy(_run(descriptor, undamped(hydro), seconds=10.0, nu0=nu0))
     assert np.abs(total - total[0]).max() < 1e-6 * total[0]
 
 
