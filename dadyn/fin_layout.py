@@ -17,8 +17,9 @@ the two lateral fins give mirror-image thrust and no yaw; both vertical fins tur
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from dadyn.robot import FinSpec
+from dadyn.robot import FinSpec, RobotDescriptor
 
 
 def cat_fin_layout(
@@ -96,3 +97,30 @@ def cat_fin_layout(
             **common,
         ),
     )
+
+
+def cat_descriptor(
+    *,
+    fin_area: float,
+    fin_length: float,
+    amplitude_max: float,
+    frequency_range: tuple[float, float],
+    **fields: Any,
+) -> RobotDescriptor:
+    """A CAT-family robot: ``RobotDescriptor(**fields)`` with the :func:`cat_fin_layout` fins.
+
+    The fin roots are placed from the ``length`` and ``hull_diameter`` in ``fields``, the same
+    figures the descriptor records, so the two cannot disagree.
+    """
+    missing = [k for k in ("length", "hull_diameter") if k not in fields]
+    if missing:
+        raise TypeError(f"cat_descriptor needs the hull's {' and '.join(missing)}")
+    fins = cat_fin_layout(
+        length=fields["length"],
+        diameter=fields["hull_diameter"],
+        fin_area=fin_area,
+        fin_length=fin_length,
+        amplitude_max=amplitude_max,
+        frequency_range=frequency_range,
+    )
+    return RobotDescriptor(fins=fins, **fields)

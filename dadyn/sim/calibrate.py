@@ -1,14 +1,13 @@
 """The figures of docs/simulator.md: speeds, label errors, sensor noise and the domain gap.
 
-Run ``python -m dadyn.sim.calibrate`` to print every table of the document (it simulates a few
-minutes per robot; about a minute in all).
+Run ``python -m dadyn.sim.calibrate ucat microcat`` to print every table of the document for two
+simulated robot plugins, found through the robot registry (it simulates a few minutes per robot).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -27,17 +26,6 @@ from dadyn.sim.simulate import Simulation, sensor_table, simulate_motion, stream
 
 PAPER_TARGET_RMSE = {"vx": 0.033, "vy": 0.027, "wz": 0.10}
 """The paper's target-only RMSE (Micro-CAT): the scale the label noise is judged against."""
-
-
-@dataclass(frozen=True)
-class Speed:
-    """Steady forward speed at one gait: simulated (cycle mean) and closed form."""
-
-    amp: float
-    freq: float
-    simulated: float
-    closed_form: float
-    body_lengths: float
 
 
 def closed_form_speed(
@@ -71,8 +59,8 @@ def steady_speed(
     freq: float,
     seconds: float = 60.0,
     settings: SimSettings = DEFAULT_SETTINGS,
-) -> Speed:
-    """Simulated cycle-mean surge speed after ``seconds`` of a constant forward gait."""
+) -> float:
+    """Simulated cycle-mean surge speed after ``seconds`` of a constant forward gait [m/s]."""
     program = steady_program(descriptor, duration=seconds, amp=amp, freq=freq)
     sim = simulate_motion(
         descriptor,
@@ -83,14 +71,7 @@ def steady_speed(
     m = sim.motion
     cycles = max(1, math.floor(0.3 * seconds * freq))
     window = m.time >= m.time[-1] - cycles / freq
-    u = float(m.nu[window, 0].mean())
-    return Speed(
-        amp=amp,
-        freq=freq,
-        simulated=u,
-        closed_form=closed_form_speed(descriptor, hydro, amp, freq),
-        body_lengths=u / descriptor.length,
-    )
+    return float(m.nu[window, 0].mean())
 
 
 def speed_table(descriptor: RobotDescriptor, hydro: HydroParams) -> pd.DataFrame:
@@ -100,15 +81,16 @@ def speed_table(descriptor: RobotDescriptor, hydro: HydroParams) -> pd.DataFrame
     f_lo, f_hi = fin.frequency_range
     rows = []
     for frac_a, frac_f in ((0.5, 0.25), (0.75, 0.5), (1.0, 0.75), (1.0, 1.0)):
-        s = steady_speed(descriptor, hydro, amp=frac_a * a_max, freq=f_lo + frac_f * (f_hi - f_lo))
+        amp, freq = frac_a * a_max, f_lo + frac_f * (f_hi - f_lo)
+        u = steady_speed(descriptor, hydro, amp=amp, freq=freq)
         rows.append(
             {
                 "robot": descriptor.name,
-                "A [rad]": s.amp,
-                "f [Hz]": s.freq,
-                "u sim [m/s]": s.simulated,
-                "u closed form [m/s]": s.closed_form,
-                "BL/s": s.body_lengths,
+                "A [rad]": amp,
+                "f [Hz]": freq,
+                "u sim [m/s]": u,
+                "u closed form [m/s]": closed_form_speed(descriptor, hydro, amp, freq),
+                "BL/s": u / descriptor.length,
             }
         )
     return pd.DataFrame(rows)
@@ -299,22 +281,30 @@ def markdown(table: pd.DataFrame, digits: int = 4) -> str:
     return "\n".join([head, rule, *body])
 
 
-def main() -> None:
-    """Print the tables of docs/simulator.md."""
-    from dadyn.sim.gap import feature_gap
-    from dadyn_microcat import MICROCAT_DESCRIPTOR
-    from dadyn_microcat.hydrodynamics import MICROCAT_HYDRO
-    from dadyn_ucat import UCAT_DESCRIPTOR
-    from dadyn_ucat.hydrodynamics import UCAT_HYDRO
+def main(argv: Sequence[str] | None = None) -> None:
+    """Print the tables of docs/simulator.md for a source and a target simulated robot."""
+    import argparse
 
-    robots = [(UCAT_DESCRIPTOR, UCAT_HYDRO), (MICROCAT_DESCRIPTOR, MICROCAT_HYDRO)]
+    from dadyn.sim.gap import feature_gap
+    from dadyn.sim.robot import simulated_robot
+
+    parser = argparse.ArgumentParser(prog="python -m dadyn.sim.calibrate", description=main.__doc__)
+    parser.add_argument("source", help="simulated robot plugin name, e.g. ucat")
+    parser.add_argument("target", help="simulated robot plugin name, e.g. microcat")
+    args = parser.parse_args(argv)
+    try:
+        plugins = [simulated_robot(args.source), simulated_robot(args.target)]
+    except ValueError as exc:
+        parser.error(str(exc))
+    robots = [(p.descriptor(), p.hydrodynamics()) for p in plugins]
+    names = " vs ".join(d.name for d, _ in robots)
     print("## Speeds\n")
     print(markdown(pd.concat([speed_table(d, h) for d, h in robots])))
     print("\n## Label errors (RMSE)\n")
     print(markdown(pd.concat([label_errors(d, h) for d, h in robots])))
     print("\n## Sensor noise\n")
     print(markdown(pd.concat([sensor_noise(d, h) for d, h in robots])))
-    print("\n## Gap (two-sample KS per feature, U-CAT vs Micro-CAT, 20 min each)\n")
+    print(f"\n## Gap (two-sample KS per feature, {names}, 20 min each)\n")
     a, b = gap_recordings(robots, minutes=20.0, seed=0)
     print(markdown(feature_gap(a, b)))
 
