@@ -18,7 +18,6 @@ from dadyn.data.windows import WindowSet
 from dadyn.experiment.config import ExperimentConfig
 from dadyn.models.aligner import Aligner
 from dadyn.models.autoencoder import Autoencoder
-from dadyn.plugin import build_kwargs
 from dadyn.progress import Reporter
 from dadyn.registry import registry
 from dadyn.train import History, encode, train_autoencoder
@@ -45,11 +44,8 @@ def build_autoencoder(
         n_features=data.n_features,
         window=config.window.length,
     )
-    aligner_cls = registry("aligners").load(config.aligner.name)
     aligner = registry("aligners").create(
-        config.aligner.name,
-        config.aligner.params,
-        **build_kwargs(aligner_cls, latent_dim=encoder.latent_dim),
+        config.aligner.name, config.aligner.params, latent_dim=encoder.latent_dim
     )
     model = Autoencoder(
         encoder,

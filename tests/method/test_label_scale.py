@@ -10,7 +10,13 @@ import pytest
 
 from dadyn.data.dataset import build_dataset
 from dadyn.data.label_scale import fin_tip_scale
-from dadyn.experiment import ExperimentConfig, label_scales, run_experiment
+from dadyn.experiment import (
+    SOURCE_ONLY,
+    TARGET_ONLY,
+    ExperimentConfig,
+    label_scales,
+    run_experiment,
+)
 from dadyn.train import TrainConfig
 
 
@@ -57,12 +63,12 @@ def test_target_predictions_come_back_in_si(toy_recordings) -> None:
     scale = label_scales(ExperimentConfig(label_scale="fin-tip"), data)[1]
     assert scale[0] < 0.5
     cols = [c for c in si.table.columns if c != "model"]
-    si_row = si.table.loc[si.table["model"] == "target-only", cols].to_numpy(float)
-    tip_row = tip.table.loc[tip.table["model"] == "target-only", cols].to_numpy(float)
+    si_row = si.table.loc[si.table["model"] == TARGET_ONLY, cols].to_numpy(float)
+    tip_row = tip.table.loc[tip.table["model"] == TARGET_ONLY, cols].to_numpy(float)
     assert np.allclose(si_row, tip_row, rtol=1e-3)
     assert not np.allclose(
-        si.table.loc[si.table["model"] == "source-only", cols].to_numpy(float),
-        tip.table.loc[tip.table["model"] == "source-only", cols].to_numpy(float),
+        si.table.loc[si.table["model"] == SOURCE_ONLY, cols].to_numpy(float),
+        tip.table.loc[tip.table["model"] == SOURCE_ONLY, cols].to_numpy(float),
         rtol=1e-2,
     )
     assert tip.dataset_summary["label_scale"]["target"] == pytest.approx(scale.tolist())

@@ -7,7 +7,13 @@ import torch
 
 from dadyn import registry as reg
 from dadyn.data.batches import PairedBatches
-from dadyn.experiment import MODELS, ExperimentConfig, build_autoencoder, run_experiment
+from dadyn.experiment import (
+    MODELS,
+    TARGET_ONLY,
+    ExperimentConfig,
+    build_autoencoder,
+    run_experiment,
+)
 from dadyn.models.aligner import Aligner
 from dadyn.models.autoencoder import Autoencoder
 from dadyn.models.mmd import MmdAligner
@@ -96,7 +102,7 @@ def test_five_models_each_test_recording(toy_data) -> None:
     assert list(res.table["model"]) == list(MODELS)
     assert set(res.per_recording["recording"]) == {"test-000", "test-001"}
     assert len(res.per_recording) == 2 * len(MODELS)
-    row = res.per_recording[res.per_recording["model"] == "target-only"]
+    row = res.per_recording[res.per_recording["model"] == TARGET_ONLY]
     assert res.table.loc[0, "rmse_vx"] == pytest.approx(row["rmse_vx"].mean())
 
 

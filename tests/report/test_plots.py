@@ -10,7 +10,7 @@ from sklearn.decomposition import PCA
 from sklearn.preprocessing import StandardScaler
 
 from dadyn.evaluate import COMPONENTS
-from dadyn.experiment import MODELS
+from dadyn.experiment import AUTOENCODER, MODELS, SOURCE_ONLY, TARGET_ONLY
 from dadyn.report.plots import (
     AlignmentPanel,
     alignment_panels,
@@ -137,9 +137,9 @@ def test_prediction_figure_draws_truth_raw_and_smoothed(run: SavedRun, truth) ->
 
 def test_training_curves_use_log_scale_only_where_positive() -> None:
     histories = {
-        "target-only": {"mse": [0.9, 0.5, 0.2]},
-        "source-only": {"mse": [1.0, 0.6, 0.3]},
-        "autoencoder": {
+        TARGET_ONLY: {"mse": [0.9, 0.5, 0.2]},
+        SOURCE_ONLY: {"mse": [1.0, 0.6, 0.3]},
+        AUTOENCODER: {
             "recon": [1.0, 0.8, 0.7],
             "dyn": [0.3, 0.2, 0.1],
             "align": [0.05, -0.01, 0.02],
@@ -153,8 +153,8 @@ def test_training_curves_use_log_scale_only_where_positive() -> None:
     assert base.get_yscale() == "log"
     assert diag.get_yscale() == "log"
     ae_lines = {ln.get_label(): ln.get_ydata().tolist() for ln in ae.get_lines()}
-    assert ae_lines == {k: v for k, v in histories["autoencoder"].items() if k != "aligner_sigma"}
-    assert {ln.get_label() for ln in base.get_lines()} == {"target-only", "source-only"}
+    assert ae_lines == {k: v for k, v in histories[AUTOENCODER].items() if k != "aligner_sigma"}
+    assert {ln.get_label() for ln in base.get_lines()} == {TARGET_ONLY, SOURCE_ONLY}
     assert [ln.get_ydata().tolist() for ln in diag.get_lines()] == [[2.0, 2.5, 3.0]]
 
 
