@@ -17,7 +17,7 @@ from dadyn.data.windows import WindowSet
 from dadyn.evaluate import average_over_recordings, evaluate_recordings
 from dadyn.experiment.config import ExperimentConfig, resolve_config
 from dadyn.experiment.context import ALIGNER, AUTOENCODER, RowContext
-from dadyn.experiment.rows import PAPER_ROWS, RowSpec
+from dadyn.experiment.rows import PAPER_ROWS, FittedRow, RowSpec
 from dadyn.progress import NullReporter, Reporter
 from dadyn.train import History, encode
 
@@ -146,6 +146,25 @@ def _by_row(per_recording: pd.DataFrame, names: list[str]) -> pd.DataFrame:
     return per_recording.reset_index(drop=True)
 
 
+def _add_row(
+    res: Results, name: str, fitted: FittedRow, test: WindowSet, scale: np.ndarray
+) -> pd.DataFrame:
+    """Record a fitted row's predictions (× the target's label ``scale``), history, weights
+    and diagnostics in ``res``; return its metrics per test recording."""
+
+    def predict(ws: WindowSet) -> np.ndarray:
+        return fitted.predict(ws) * scale
+
+    res.predictions[name] = {rid: predict(ws) for rid, ws in test.labelled().by_recording().items()}
+    if fitted.history is not None:
+        res.histories[name] = fitted.history
+    if fitted.weights is not None:
+        res.weights[name] = fitted.weights
+    if fitted.stats:
+        res.diagnostics[name] = fitted.stats
+    return evaluate_recordings(name, predict, test)
+
+
 def run_experiment(
     config: ExperimentConfig,
     *,
@@ -173,52 +192,22 @@ def run_experiment(
         reporter=reporter or NullReporter(),
         label_scales={"source": scale_src, "target": scale_tgt},
     )
-    predictions: dict[str, dict[str, np.ndarray]] = {}
-    weights: dict[str, dict[str, torch.Tensor]] = {}
-    histories: dict[str, History] = {}
-    diagnostics: dict[str, dict[str, float]] = {}
-    scores: list[pd.DataFrame] = []
-    for spec in rows:
-        fitted = spec.fit(ctx)
-
-        def predict(ws: WindowSet, f=fitted.predict) -> np.ndarray:
-            return f(ws) * scale_tgt
-
-        scores.append(evaluate_recordings(spec.name, predict, test))
-        predictions[spec.name] = {
-            rid: predict(ws) for rid, ws in test.labelled().by_recording().items()
-        }
-        if fitted.history is not None:
-            histories[spec.name] = fitted.history
-        if fitted.weights is not None:
-            weights[spec.name] = fitted.weights
-        if fitted.stats:
-            diagnostics[spec.name] = fitted.stats
+    res = Results(config, pd.DataFrame(), pd.DataFrame(), {}, {}, {})
+    scores = [_add_row(res, spec.name, spec.fit(ctx), test, scale_tgt) for spec in rows]
     if ctx.trained is not None:
-        histories[AUTOENCODER] = ctx.trained.history
-        weights[AUTOENCODER] = ctx.trained.model.state_dict()
-        weights[ALIGNER] = ctx.trained.aligner.state_dict()
-    per_recording = _by_row(pd.concat(scores, ignore_index=True), [r.name for r in rows])
-    return Results(
-        config=config,
-        per_recording=per_recording,
-        table=average_over_recordings(per_recording),
-        histories=histories,
-        predictions=predictions,
-        weights=weights,
-        diagnostics=diagnostics,
-        dataset_summary={
-            **_summary(data),
-            "label_scale": {
-                "kind": config.label_scale,
-                "source": scale_src.tolist(),
-                "target": scale_tgt.tolist(),
-            },
+        res.histories[AUTOENCODER] = ctx.trained.history
+        res.weights[AUTOENCODER] = ctx.trained.model.state_dict()
+        res.weights[ALIGNER] = ctx.trained.aligner.state_dict()
+    res.per_recording = _by_row(pd.concat(scores, ignore_index=True), [r.name for r in rows])
+    res.table = average_over_recordings(res.per_recording)
+    res.dataset_summary = {
+        **_summary(data),
+        "label_scale": {
+            "kind": config.label_scale,
+            "source": scale_src.tolist(),
+            "target": scale_tgt.tolist(),
         },
-        embeddings=_embeddings(
-            ctx.trained.model.encoder if ctx.trained is not None else None,
-            data,
-            max_windows=2000,
-            seed=config.seed,
-        ),
-    )
+    }
+    encoder = ctx.trained.model.encoder if ctx.trained is not None else None
+    res.embeddings = _embeddings(encoder, data, max_windows=2000, seed=config.seed)
+    return res

@@ -112,8 +112,8 @@ class NanAligner(Aligner):
     class Config(PluginConfig):
         pass
 
-    def __init__(self, config=None) -> None:
-        super().__init__()
+    def __init__(self, config=None, *, latent_dim=None) -> None:
+        super().__init__(latent_dim=latent_dim)
 
     def forward(self, z_source, z_target, *, progress=0.0):
         return (z_source.sum() + z_target.sum()) * float("nan")
