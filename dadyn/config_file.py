@@ -4,16 +4,22 @@ from __future__ import annotations
 
 import json
 import tomllib
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import yaml
 from pydantic import BaseModel, ValidationError
 
+from dadyn.errors import DadynError, validation_message
+
+if TYPE_CHECKING:
+    from dadyn.experiment import ExperimentConfig
+
 M = TypeVar("M", bound=BaseModel)
 
 
-class ConfigFileError(ValueError):
+class ConfigFileError(DadynError):
     """A config file or override that cannot be read or does not validate."""
 
 
@@ -80,19 +86,47 @@ def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any
     return out
 
 
-def validation_message(exc: ValidationError, what: str) -> str:
-    """A pydantic error as ``what`` followed by one ``location: message`` line per problem."""
-    lines = []
-    for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
-        got = f" (got {err['input']!r})" if err["type"] not in ("missing",) else ""
-        lines.append(f"{loc}: {err['msg']}{got}")
-    return f"{what}:\n  " + "\n  ".join(lines)
-
-
 def build_model(model: type[M], data: dict[str, Any], what: str) -> M:
     """Validate ``data`` as ``model`` with located, readable errors."""
     try:
         return model.model_validate(data)
     except ValidationError as exc:
         raise ConfigFileError(validation_message(exc, what)) from exc
+
+
+def experiment_config_data(
+    file: Path | None, flags: Mapping[str, object], overrides: Sequence[str] = ()
+) -> dict[str, Any]:
+    """An experiment config as a mapping, not yet validated: the defaults, laid over by the
+    config ``file``, then the command's ``flags``, then the ``-o key=value`` overrides.
+
+    ``flags`` maps dotted keys (``"train.epochs"``) to the flag's value, ``None`` for a flag
+    that was not given. ``dadyn run`` validates the mapping (:func:`experiment_config`);
+    ``dadyn compare`` lays each cell's aligner, encoder and seed over it.
+    """
+    from dadyn.experiment import ExperimentConfig
+
+    data = deep_merge(
+        ExperimentConfig().model_dump(mode="json"), read_config_file(file) if file else {}
+    )
+    data = apply_overrides(data, [f"{k}={v}" for k, v in flags.items() if v is not None])
+    return apply_overrides(data, list(overrides))
+
+
+def experiment_config(
+    file: Path | None, flags: Mapping[str, object], overrides: Sequence[str] = ()
+) -> ExperimentConfig:
+    """The experiment config of :func:`experiment_config_data`, validated and resolved once
+    (:func:`dadyn.experiment.resolve_config`: every plugin's parameters checked, defaults in).
+
+    Raises
+    ------
+    ConfigFileError
+        A file or override that cannot be read, or a config that does not validate.
+    PluginError
+        An unknown plugin, or parameters its ``Config`` refuses.
+    """
+    from dadyn.experiment import ExperimentConfig, resolve_config
+
+    data = experiment_config_data(file, flags, overrides)
+    return resolve_config(build_model(ExperimentConfig, data, "invalid experiment config"))

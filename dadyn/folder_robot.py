@@ -30,9 +30,9 @@ from pydantic import Field, ValidationError
 from dadyn.data.recording import Recording
 from dadyn.data.schema import FIN_FREQ_COLUMN, column_role, known_columns, parse_fin_column
 from dadyn.data.validate import RecordingError, validate_table
-from dadyn.importers.errors import Issue, validation_issues
+from dadyn.errors import DadynError, Issue, validation_issues, validation_message
 from dadyn.plugin import PluginConfig
-from dadyn.registry import PluginConfigError, PluginError, param_error_lines, registry
+from dadyn.registry import PluginConfigError, PluginError, registry
 from dadyn.robot import Robot, RobotDescriptor
 
 __all__ = [
@@ -53,12 +53,8 @@ ROBOT_FILE = "robot.toml"
 Features = dict[str, float | str]
 
 
-class FolderRobotError(PluginError, ValueError):
+class FolderRobotError(PluginError, DadynError):
     """A robot folder that is missing, has no ``robot.toml``, or whose ``robot.toml`` is bad."""
-
-
-def _fail(issues: list[Issue]) -> FolderRobotError:
-    return FolderRobotError("\n".join(str(i) for i in issues))
 
 
 def _features(raw: object, source: str) -> tuple[Features, list[Issue]]:
@@ -102,18 +98,20 @@ def load_robot_file(path: Path | str) -> tuple[RobotDescriptor, Features]:
     try:
         data: dict[str, Any] = tomllib.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
-        raise _fail([Issue(source, None, f"cannot read the robot file: {exc.strerror}")]) from exc
+        raise FolderRobotError(
+            [Issue(source, None, f"cannot read the robot file: {exc.strerror}")]
+        ) from exc
     except tomllib.TOMLDecodeError as exc:
-        raise _fail([Issue(source, None, f"not valid TOML: {exc}")]) from exc
+        raise FolderRobotError([Issue(source, None, f"not valid TOML: {exc}")]) from exc
     features, issues = _features(data.pop("features", {}), source)
     data.setdefault("name", path.parent.resolve().name)
     try:
         descriptor = RobotDescriptor.model_validate(data)
     except ValidationError as exc:
         issues = validation_issues(exc, source, RobotDescriptor) + issues
-        raise _fail(issues) from exc
+        raise FolderRobotError(issues) from exc
     if issues:
-        raise _fail(issues)
+        raise FolderRobotError(issues)
     return descriptor, features
 
 
@@ -181,17 +179,15 @@ class FolderRobot(Robot):
         shown = str(path)
         if not self.path.is_dir():
             what = "is not a folder" if self.path.exists() else "folder not found"
-            raise _fail([Issue(shown, None, f"robot {what}")])
+            raise FolderRobotError([Issue(shown, None, f"robot {what}")])
         toml = self.path / ROBOT_FILE
         if not toml.is_file():
-            raise _fail(
-                [
-                    Issue(
-                        shown,
-                        None,
-                        f"not a robot folder: it has no {ROBOT_FILE} (the robot's descriptor)",
-                    )
-                ]
+            raise FolderRobotError(
+                Issue(
+                    shown,
+                    None,
+                    f"not a robot folder: it has no {ROBOT_FILE} (the robot's descriptor)",
+                )
             )
         self._descriptor, self.features = load_robot_file(toml)
 
@@ -211,19 +207,21 @@ class FolderRobot(Robot):
             return recording
         table = recording.table.copy()
         source = str(folder / f"{recording.recording_id}")
+        robot_file = str(self.path / ROBOT_FILE)
         issues = []
         for column, value in self.features.items():
-            where = f"{self.path / ROBOT_FILE}: features.{column}"
+            where = f"features.{column}"
+            rid = recording.recording_id
             if column in table.columns:
-                issues.append(f"{where}: the recording {recording.recording_id!r} has it already")
+                issues.append(Issue(robot_file, where, f"the recording {rid!r} has it already"))
             elif isinstance(value, str) and value not in table.columns:
                 issues.append(
-                    f"{where}: the recording {recording.recording_id!r} has no column {value!r}"
+                    Issue(robot_file, where, f"the recording {rid!r} has no column {value!r}")
                 )
             else:
                 table[column] = table[value] if isinstance(value, str) else value
         if issues:
-            raise FolderRobotError("\n".join(issues))
+            raise FolderRobotError(issues)
         problems = validate_table(table, source=f"{source} with [features]")
         if problems:
             raise RecordingError(problems)
@@ -294,10 +292,8 @@ def validate_robot_params(
     try:
         config = FolderRobotConfig.model_validate(dict(params or {}))
     except ValidationError as exc:
-        lines = param_error_lines(exc, loc)
-        raise PluginConfigError(
-            f"invalid parameters for robot folder {ref!r}:\n  " + "\n  ".join(lines)
-        ) from exc
+        what = f"invalid parameters for robot folder {ref!r}"
+        raise PluginConfigError(validation_message(exc, what, prefix=f"{loc}.params")) from exc
     FolderRobot(config, path=ref)
     return config
 
@@ -351,7 +347,7 @@ def check_feature_sets(
 
     Raises
     ------
-    ValueError
+    DadynError
         ``robots 'bigbot' and 'smallbot' have different features: only 'bigbot' has
         fin3_amp, fin3_offset; map them for 'smallbot' in the [features] table of ...``.
     """
@@ -376,7 +372,7 @@ def check_feature_sets(
             "fin{i}_freq for every fin), e.g. by importing one robot again with "
             "[columns.fin_freq] in its mapping"
         )
-    raise ValueError(
+    raise DadynError(
         f"robots {source_name!r} and {target_name!r} have different features: " + ". ".join(parts)
     )
 

@@ -19,6 +19,7 @@ from typing import Any, Literal
 
 from pydantic import ValidationError
 
+from dadyn.errors import DadynError, validation_message
 from dadyn.plugin import Plugin, PluginConfig, contract_problems
 
 AUTOLOAD_ENV = "DADYN_DISABLE_PLUGIN_AUTOLOAD"
@@ -51,7 +52,7 @@ class PluginLoadError(PluginError):
     """A plugin failed to import or breaks the plugin contract."""
 
 
-class PluginConfigError(PluginError, ValueError):
+class PluginConfigError(PluginError, DadynError):
     """A plugin's parameters do not validate against its ``Config``."""
 
 
@@ -74,15 +75,6 @@ class PluginStatus:
     info: PluginInfo
     ok: bool
     error: str = ""
-
-
-def param_error_lines(exc: ValidationError, loc: str) -> list[str]:
-    """One ``<loc>.params.<field>: <message> (got <value>)`` line per pydantic error."""
-    return [
-        f"{loc}.params.{'.'.join(str(p) for p in err['loc'])}: {err['msg']}"
-        + (f" (got {err['input']!r})" if err["type"] != "missing" else "")
-        for err in exc.errors()
-    ]
 
 
 def autoload_enabled() -> bool:
@@ -268,10 +260,8 @@ class Registry:
         try:
             return cls.Config.model_validate(dict(params or {}))
         except ValidationError as exc:
-            lines = param_error_lines(exc, loc)
-            raise PluginConfigError(
-                f"invalid parameters for {self.kind} plugin {name!r}:\n  " + "\n  ".join(lines)
-            ) from exc
+            what = f"invalid parameters for {self.kind} plugin {name!r}"
+            raise PluginConfigError(validation_message(exc, what, prefix=f"{loc}.params")) from exc
 
     def create(self, name: str, params: Mapping[str, Any] | None = None, **kwargs: Any) -> Any:
         """Load, validate ``params`` and build the plugin through ``from_config``."""

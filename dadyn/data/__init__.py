@@ -23,7 +23,8 @@ if TYPE_CHECKING:
         count_fins,
         fin_columns,
     )
-    from dadyn.data.validate import Problem, RecordingError, validate_recording, validate_table
+    from dadyn.data.validate import RecordingError, validate_recording, validate_table
+    from dadyn.errors import Issue
 
 _EXPORTS: dict[str, str] = {
     "read_recording": "dadyn.data.io",
@@ -42,7 +43,7 @@ _EXPORTS: dict[str, str] = {
     "column_unit": "dadyn.data.schema",
     "count_fins": "dadyn.data.schema",
     "fin_columns": "dadyn.data.schema",
-    "Problem": "dadyn.data.validate",
+    "Issue": "dadyn.errors",
     "RecordingError": "dadyn.data.validate",
     "validate_recording": "dadyn.data.validate",
     "validate_table": "dadyn.data.validate",
@@ -54,7 +55,7 @@ __all__ = [
     "LABEL_COLUMNS",
     "POSE_COLUMNS",
     "SENSOR_COLUMNS",
-    "Problem",
+    "Issue",
     "Recording",
     "RecordingError",
     "RecordingMeta",

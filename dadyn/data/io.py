@@ -19,7 +19,8 @@ from pydantic import ValidationError
 
 from dadyn.atomic import atomic_path, exists_error
 from dadyn.data.recording import Recording, RecordingMeta
-from dadyn.data.validate import Problem, RecordingError, validate_recording
+from dadyn.data.validate import RecordingError, validate_recording
+from dadyn.errors import Issue, validation_issues
 
 if TYPE_CHECKING:
     from dadyn.robot import RobotDescriptor
@@ -50,9 +51,8 @@ def _table_format(path: Path) -> str:
     suffix = path.suffix.lower()
     if suffix not in TABLE_SUFFIXES:
         raise RecordingError(
-            Problem(
+            Issue(
                 str(path),
-                None,
                 None,
                 f"unsupported table format {path.suffix!r} (expected .csv or .parquet)",
             )
@@ -78,11 +78,6 @@ def _json_kind(value: object) -> str:
     return "an array"
 
 
-def _short_repr(value: object, limit: int = 60) -> str:
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def read_sidecar(path: Path | str) -> RecordingMeta:
     """Read and validate a sidecar JSON file.
 
@@ -97,40 +92,38 @@ def read_sidecar(path: Path | str) -> RecordingMeta:
     source = str(path)
     if not path.is_file():
         raise RecordingError(
-            Problem(source, None, None, "sidecar is missing (every table needs <stem>.json)")
+            Issue(source, None, "sidecar is missing (every table needs <stem>.json)")
         )
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise RecordingError(
-            Problem(source, None, None, f"cannot read the sidecar: {_describe(exc)}")
+            Issue(source, None, f"cannot read the sidecar: {_describe(exc)}")
         ) from exc
     if not isinstance(data, dict):
         raise RecordingError(
-            Problem(source, None, None, f"sidecar must be a JSON object, got {_json_kind(data)}")
+            Issue(source, None, f"sidecar must be a JSON object, got {_json_kind(data)}")
         )
     try:
         return RecordingMeta.model_validate(data)
     except ValidationError as exc:
-        problems = []
-        for error in exc.errors(include_url=False):
-            field = ".".join(str(part) for part in error["loc"]) or "<root>"
-            got = "" if error["type"] == "missing" else f" (got {_short_repr(error['input'])})"
-            problems.append(Problem(source, None, None, f"field {field!r}: {error['msg']}{got}"))
-        raise RecordingError(problems) from exc
+        issues = validation_issues(exc, source)
+        raise RecordingError(
+            [Issue(source, f"field {i.where!r}", i.message) for i in issues]
+        ) from exc
 
 
 def _read_table(path: Path) -> pd.DataFrame:
     kind = _table_format(path)
     if not path.is_file():
-        raise RecordingError(Problem(str(path), None, None, "file not found"))
+        raise RecordingError(Issue(str(path), None, "file not found"))
     try:
         if kind == "csv":
             return pd.read_csv(path, **_EXACT_CSV)
         return pd.read_parquet(path, engine="pyarrow")
     except _READ_ERRORS as exc:
         raise RecordingError(
-            Problem(str(path), None, None, f"cannot read the {kind} table: {_describe(exc)}")
+            Issue(str(path), None, f"cannot read the {kind} table: {_describe(exc)}")
         ) from exc
 
 
@@ -179,7 +172,7 @@ def read_recording(
         raise errors[0]
     if errors:
         causes = [e.__cause__ for e in errors if e.__cause__ is not None]
-        raise RecordingError([p for e in errors for p in e.problems]) from (
+        raise RecordingError([p for e in errors for p in e.issues]) from (
             causes[0] if causes else None
         )
     recording = Recording(meta=meta, table=table)
@@ -287,35 +280,20 @@ def read_recording_folder(
         read or validate.
     """
     folder = Path(folder)
-    if not folder.is_dir():
-        what = "is not a folder" if folder.exists() else "folder not found"
-        raise RecordingError(Problem(str(folder), None, None, what))
-    tables = sorted(
-        p
-        for p in folder.iterdir()
-        if p.is_file() and p.suffix.lower() in TABLE_SUFFIXES and not p.name.startswith(".")
-    )
-    if not tables:
-        raise RecordingError(
-            Problem(str(folder), None, None, "no recordings (no .csv or .parquet tables)")
-        )
-
-    problems: list[Problem] = []
+    tables = _folder_tables(folder)
     by_sidecar: dict[Path, list[Path]] = defaultdict(list)
     for table in tables:
         by_sidecar[sidecar_path(table)].append(table)
-    for sidecar, owners in by_sidecar.items():
-        if len(owners) > 1:
-            names = " and ".join(p.name for p in owners)
-            problems.append(
-                Problem(
-                    str(sidecar),
-                    None,
-                    None,
-                    f"sidecar is shared by {names}; keep one table per recording",
-                )
-            )
-
+    problems = [
+        Issue(
+            str(sidecar),
+            None,
+            f"sidecar is shared by {' and '.join(p.name for p in owners)}; keep one table per "
+            "recording",
+        )
+        for sidecar, owners in by_sidecar.items()
+        if len(owners) > 1
+    ]
     recordings: list[tuple[Recording, Path]] = []
     for table in tables:
         if len(by_sidecar[sidecar_path(table)]) > 1:
@@ -323,19 +301,41 @@ def read_recording_folder(
         try:
             rec = read_recording(table, descriptor=descriptor, validate=validate)
         except RecordingError as exc:
-            problems.extend(exc.problems)
+            problems.extend(exc.issues)
         else:
             recordings.append((rec, table))
-
-    by_id: dict[str, list[Path]] = defaultdict(list)
-    for rec, table in recordings:
-        by_id[rec.recording_id].append(table)
-    for rid, owners in by_id.items():
-        if len(owners) > 1:
-            names = " and ".join(p.name for p in owners)
-            problems.append(
-                Problem(str(folder), None, None, f"recording id {rid!r} is used by {names}")
-            )
+    problems += _shared_ids(folder, recordings)
     if problems:
         raise RecordingError(problems)
     return [rec for rec, _ in sorted(recordings, key=lambda item: item[0].recording_id)]
+
+
+def _folder_tables(folder: Path) -> list[Path]:
+    """The recording tables of a folder, sorted; refuses a missing or empty folder."""
+    if not folder.is_dir():
+        what = "is not a folder" if folder.exists() else "folder not found"
+        raise RecordingError(Issue(str(folder), None, what))
+    tables = sorted(
+        p
+        for p in folder.iterdir()
+        if p.is_file() and p.suffix.lower() in TABLE_SUFFIXES and not p.name.startswith(".")
+    )
+    if not tables:
+        raise RecordingError(Issue(str(folder), None, "no recordings (no .csv or .parquet tables)"))
+    return tables
+
+
+def _shared_ids(folder: Path, recordings: list[tuple[Recording, Path]]) -> list[Issue]:
+    """One issue per recording id that two tables of the folder use."""
+    by_id: dict[str, list[Path]] = defaultdict(list)
+    for rec, table in recordings:
+        by_id[rec.recording_id].append(table)
+    return [
+        Issue(
+            str(folder),
+            None,
+            f"recording id {rid!r} is used by {' and '.join(p.name for p in owners)}",
+        )
+        for rid, owners in by_id.items()
+        if len(owners) > 1
+    ]

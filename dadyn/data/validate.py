@@ -9,9 +9,8 @@ from __future__ import annotations
 import difflib
 import math
 from collections import Counter
-from collections.abc import Callable, Iterable
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Self
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -25,6 +24,7 @@ from dadyn.data.schema import (
     fin_indices,
     known_columns,
 )
+from dadyn.errors import DadynError, Issue
 
 if TYPE_CHECKING:
     from dadyn.data.recording import Recording
@@ -32,7 +32,6 @@ if TYPE_CHECKING:
 
 __all__ = [
     "SAMPLE_RATE_TOLERANCE",
-    "Problem",
     "RecordingError",
     "validate_recording",
     "validate_table",
@@ -42,65 +41,23 @@ SAMPLE_RATE_TOLERANCE = 0.01
 """Largest relative difference between the median time step and ``1 / sample_rate``."""
 
 
-@dataclass(frozen=True)
-class Problem:
-    """One thing wrong with a recording.
+class RecordingError(DadynError):
+    """A recording that cannot be read or is not canonical; ``str()`` lists every issue.
 
     Attributes
     ----------
-    source
-        The file (or other origin) the problem is in.
-    column
-        The column concerned, if any.
-    row
-        The 0-based data row concerned, if any.
-    message
-        What is wrong, in words.
+    issues
+        The :class:`~dadyn.errors.Issue` s, in the order they were found (at least one).
     """
-
-    source: str
-    column: str | None
-    row: int | None
-    message: str
-
-    def __str__(self) -> str:
-        where = []
-        if self.column is not None:
-            where.append(f"column {self.column!r}")
-        if self.row is not None:
-            where.append(f"row {self.row}")
-        if where:
-            return f"{self.source}: {', '.join(where)}: {self.message}"
-        return f"{self.source}: {self.message}"
-
-
-class RecordingError(ValueError):
-    """A recording that cannot be read or is not canonical; ``str()`` lists every problem.
-
-    Attributes
-    ----------
-    problems
-        The problems, in the order they were found (at least one).
-    """
-
-    def __init__(self, problems: Iterable[Problem] | Problem) -> None:
-        items = (problems,) if isinstance(problems, Problem) else tuple(problems)
-        if not items:
-            raise ValueError("RecordingError needs at least one problem")
-        self.problems: tuple[Problem, ...] = items
-        super().__init__("\n".join(str(p) for p in items))
-
-    def __reduce__(self) -> tuple[type[Self], tuple[tuple[Problem, ...]]]:
-        return type(self), (self.problems,)
 
 
 class _Collector:
     def __init__(self, source: str) -> None:
         self.source = source
-        self.problems: list[Problem] = []
+        self.problems: list[Issue] = []
 
     def add(self, message: str, column: str | None = None, row: int | None = None) -> None:
-        self.problems.append(Problem(self.source, column, row, message))
+        self.problems.append(Issue(self.source, None, message, column=column, row=row))
 
 
 _Add = Callable[..., None]
@@ -162,7 +119,7 @@ def validate_table(
     n_fins: int | None = None,
     sample_rate: float | None = None,
     robot: str | None = None,
-) -> list[Problem]:
+) -> list[Issue]:
     """Check a table against the canonical recording format.
 
     Checks, in this order: duplicated column names; unknown columns; missing sensor columns;
@@ -188,7 +145,7 @@ def validate_table(
 
     Returns
     -------
-    list[Problem]
+    list[Issue]
         Every problem found; empty for a canonical table. Row numbers are 0-based data rows
         (``row 17`` is the 18th data row). Messages read e.g.
         ``"runs/a.csv: column 'time', row 17: time does not increase (12.34 after 12.36)"``.
@@ -212,21 +169,7 @@ def validate_table(
     if len(table) == 0:
         add("the table has no rows")
 
-    for name in unique:
-        if counts[name] > 1:
-            add(f"appears {counts[name]} times; each column must appear once", column=name)
-
-    vocabulary = known_columns(max(n_found, n_fins or 0, 1))
-    for name in unique:
-        if column_role(name) is None:
-            close = difflib.get_close_matches(name, vocabulary, n=1, cutoff=0.75)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            add(f"unknown column{hint}", column=name)
-
-    for name in SENSOR_COLUMNS:
-        if name not in present:
-            add("required column is missing", column=name)
-
+    _check_names(add, counts, max(n_found, n_fins or 0, 1))
     _check_fin_columns(add, present, n_found, n_fins)
 
     if n_fins is not None and n_found and n_found != n_fins:
@@ -245,6 +188,22 @@ def validate_table(
     if time is not None and len(time) >= 2:
         _check_time(add, time, sample_rate)
     return found.problems
+
+
+def _check_names(add: _Add, counts: Counter[str], vocabulary_fins: int) -> None:
+    """Duplicated, unknown (with a close known name) and missing sensor columns."""
+    for name, count in counts.items():
+        if count > 1:
+            add(f"appears {count} times; each column must appear once", column=name)
+    vocabulary = known_columns(vocabulary_fins)
+    for name in counts:
+        if column_role(name) is None:
+            close = difflib.get_close_matches(name, vocabulary, n=1, cutoff=0.75)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            add(f"unknown column{hint}", column=name)
+    for name in SENSOR_COLUMNS:
+        if name not in counts:
+            add("required column is missing", column=name)
 
 
 def _check_fin_columns(add: _Add, present: set[str], n_found: int, n_fins: int | None) -> None:
@@ -346,7 +305,7 @@ def validate_recording(
     source: str,
     descriptor: RobotDescriptor | None = None,
     sidecar: str | None = None,
-) -> list[Problem]:
+) -> list[Issue]:
     """Check a recording's table against its sidecar and, if given, the robot's descriptor.
 
     The table's time step is checked against the sidecar's ``sample_rate``; with a
@@ -366,7 +325,7 @@ def validate_recording(
 
     Returns
     -------
-    list[Problem]
+    list[Issue]
         Every problem found; empty for a canonical recording.
     """
     meta = recording.meta
@@ -380,18 +339,17 @@ def validate_recording(
         robot=descriptor.name if descriptor is not None else None,
     )
     if not meta.recording_id.strip():
-        problems.append(Problem(meta_source, None, None, "field 'recording_id' is empty"))
+        problems.append(Issue(meta_source, None, "field 'recording_id' is empty"))
     if not rate_ok:
         message = f"field 'sample_rate' is {meta.sample_rate}, not finite"
-        problems.append(Problem(meta_source, None, None, message))
+        problems.append(Issue(meta_source, None, message))
     elif (
         descriptor is not None
         and abs(meta.sample_rate / descriptor.sample_rate - 1.0) > SAMPLE_RATE_TOLERANCE
     ):
         problems.append(
-            Problem(
+            Issue(
                 meta_source,
-                None,
                 None,
                 f"field 'sample_rate' is {meta.sample_rate:g} Hz, robot {descriptor.name!r} "
                 f"records at {descriptor.sample_rate:g} Hz",

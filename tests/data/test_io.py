@@ -296,7 +296,7 @@ def test_csv_cut_mid_row_fails_validation_at_the_last_row(tmp_path: Path) -> Non
     path.write_text(text.rstrip("\n")[: -len(last_line) // 2])
     with pytest.raises(RecordingError) as info:
         read_recording(path)
-    first = info.value.problems[0]
+    first = info.value.issues[0]
     assert first.source == str(path)
     assert first.row == 39
     assert first.message.startswith("nan in a ")

@@ -11,7 +11,8 @@ import pytest
 
 from dadyn.data.recording import Recording, RecordingMeta
 from dadyn.data.schema import SENSOR_COLUMNS, fin_columns
-from dadyn.data.validate import Problem, RecordingError, validate_recording, validate_table
+from dadyn.data.validate import RecordingError, validate_recording, validate_table
+from dadyn.errors import DadynError, Issue
 from dadyn_ucat import UCAT_DESCRIPTOR
 
 from .factory import canonical_recording, canonical_table
@@ -42,28 +43,49 @@ def test_integer_columns_are_numeric() -> None:
     assert validate_table(table, source=SRC) == []
 
 
-def test_problem_str_names_source_column_and_row() -> None:
+def test_issue_str_names_source_column_row_and_place() -> None:
     assert (
-        str(Problem("runs/a.csv", "time", 17, "time does not increase (12.34 after 12.36)"))
+        str(
+            Issue(
+                "runs/a.csv",
+                None,
+                "time does not increase (12.34 after 12.36)",
+                column="time",
+                row=17,
+            )
+        )
         == "runs/a.csv: column 'time', row 17: time does not increase (12.34 after 12.36)"
     )
-    assert str(Problem("a.csv", "vx", None, "m")) == "a.csv: column 'vx': m"
-    assert str(Problem("a.csv", None, 3, "m")) == "a.csv: row 3: m"
-    assert str(Problem("a.csv", None, None, "m")) == "a.csv: m"
+    assert str(Issue("a.csv", None, "m", column="vx")) == "a.csv: column 'vx': m"
+    assert str(Issue("a.csv", None, "m", row=3)) == "a.csv: row 3: m"
+    assert str(Issue("a.csv", None, "m")) == "a.csv: m"
+    assert str(Issue("m.toml", "columns.roll.unit", "m")) == "m.toml: columns.roll.unit: m"
+    assert str(Issue("a.csv", "rows 2–5", "m", column="gx")) == "a.csv: column 'gx', rows 2–5: m"
 
 
-def test_recording_error_lists_every_problem_one_per_line() -> None:
-    problems = [Problem("a.csv", "time", 1, "first"), Problem("a.json", None, None, "second")]
-    error = RecordingError(problems)
-    assert isinstance(error, ValueError)
-    assert error.problems == tuple(problems)
+def test_recording_error_lists_every_issue_one_per_line() -> None:
+    problems = [
+        Issue("a.csv", None, "first", column="time", row=1),
+        Issue("a.json", None, "second"),
+    ]
+    error = RecordingError(problems + problems[:1])
+    assert isinstance(error, DadynError) and isinstance(error, ValueError)
+    assert error.issues == tuple(problems)
     assert str(error) == "a.csv: column 'time', row 1: first\na.json: second"
     assert str(RecordingError(problems[1])) == "a.json: second"
     copy = pickle.loads(pickle.dumps(error))
-    assert copy.problems == error.problems
+    assert type(copy) is RecordingError
+    assert copy.issues == error.issues
     assert str(copy) == str(error)
-    with pytest.raises(ValueError, match=re.escape("RecordingError needs at least one problem")):
+    with pytest.raises(ValueError, match=re.escape("RecordingError needs at least one issue")):
         RecordingError([])
+
+
+def test_an_error_given_a_message_has_no_issues_and_pickles() -> None:
+    error = DadynError("robots 'a' and 'b' have different features")
+    assert error.issues == ()
+    copy = pickle.loads(pickle.dumps(error))
+    assert str(copy) == str(error) and copy.issues == ()
 
 
 @pytest.mark.parametrize("name", SENSOR_COLUMNS)
@@ -208,22 +230,29 @@ def test_fin_count_disagreeing_with_the_robot() -> None:
     assert messages(table, n_fins=3) == []
 
 
-def test_amp_without_offset_and_offset_without_amp() -> None:
-    table = canonical_table(n_fins=3).drop(columns=["fin2_offset", "fin3_amp"])
-    assert messages(table, n_fins=3) == [
-        f"{SRC}: column 'fin2_offset': required column is missing (fin2_amp is present without it)",
-        f"{SRC}: column 'fin3_amp': required column is missing (fin3_offset is present without it)",
-    ]
-
-
-def test_fins_are_numbered_without_gaps() -> None:
-    table = canonical_table(n_fins=3).drop(columns=["fin2_amp", "fin2_offset"])
-    assert messages(table, n_fins=3) == [
-        f"{SRC}: column 'fin2_amp': required column is missing "
-        "(fins are numbered 1..3 without gaps)",
-        f"{SRC}: column 'fin2_offset': required column is missing "
-        "(fins are numbered 1..3 without gaps)",
-    ]
+@pytest.mark.parametrize(
+    ("dropped", "expected"),
+    [
+        (
+            ["fin2_offset", "fin3_amp"],
+            [
+                "'fin2_offset': required column is missing (fin2_amp is present without it)",
+                "'fin3_amp': required column is missing (fin3_offset is present without it)",
+            ],
+        ),
+        (
+            ["fin2_amp", "fin2_offset"],
+            [
+                "'fin2_amp': required column is missing (fins are numbered 1..3 without gaps)",
+                "'fin2_offset': required column is missing (fins are numbered 1..3 without gaps)",
+            ],
+        ),
+    ],
+    ids=["amp-or-offset-alone", "gap"],
+)
+def test_fin_columns_come_in_pairs_without_gaps(dropped: list[str], expected: list[str]) -> None:
+    table = canonical_table(n_fins=3).drop(columns=dropped)
+    assert messages(table, n_fins=3) == [f"{SRC}: column {m}" for m in expected]
 
 
 def test_no_fin_columns() -> None:
