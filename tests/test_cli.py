@@ -5,11 +5,13 @@ from __future__ import annotations
 import re
 
 import pytest
+import typer
 from typer.testing import CliRunner
 
 from dadyn import __version__
 from dadyn import registry as reg
 from dadyn.cli import app
+from dadyn.data.validate import RecordingError
 
 runner = CliRunner()
 
@@ -155,3 +157,55 @@ def test_recordings_validate_missing_path(tmp_path) -> None:
     res = invoke("recordings", "validate", str(tmp_path / "nope.csv"))
     assert res.exit_code == 1
     assert res.stderr.strip() == f"error: {tmp_path / 'nope.csv'}: no such file or folder"
+
+
+def _demo_app() -> typer.Typer:
+    """Two commands under the CLI's root group: one raises what it is told to."""
+    from dadyn.cli.errors import ErrorReportingGroup
+    from dadyn.errors import Issue
+    from dadyn.train import TrainingDivergedError
+
+    demo = typer.Typer(cls=ErrorReportingGroup)
+    errors: dict[str, Exception] = {
+        "recording": RecordingError([Issue("a.csv", None, "m", row=3), Issue("b.json", None, "n")]),
+        "plugin": reg.UnknownPluginError("unknown robots plugin 'x'"),
+        "diverged": TrainingDivergedError("the loss is nan at epoch 3"),
+        "exists": FileExistsError("runs/r already holds results"),
+        "bug": KeyError("model"),
+    }
+
+    @demo.command()
+    def fail(kind: str) -> None:
+        raise errors[kind]
+
+    @demo.command()
+    def ok() -> None:
+        typer.echo("fine")
+
+    return demo
+
+
+@pytest.mark.parametrize(
+    ("kind", "line"),
+    [
+        ("recording", "a.csv: row 3: m\nb.json: n"),
+        ("plugin", "unknown robots plugin 'x'"),
+        ("diverged", "the loss is nan at epoch 3"),
+        ("exists", "runs/r already holds results"),
+    ],
+)
+def test_the_root_group_prints_dadyn_errors_as_one_error_line(kind: str, line: str) -> None:
+    res = runner.invoke(_demo_app(), ["fail", kind])
+    assert res.exit_code == 1
+    assert res.stderr == f"error: {line}\n"
+    assert isinstance(res.exception, SystemExit)
+
+
+def test_the_root_group_lets_bugs_and_usage_errors_through() -> None:
+    demo = _demo_app()
+    res = runner.invoke(demo, ["fail", "bug"])
+    assert isinstance(res.exception, KeyError)
+    assert "error:" not in res.stderr
+    res = runner.invoke(demo, ["fail"])
+    assert res.exit_code == 2
+    assert "Missing argument" in res.stderr and "error:" not in res.stderr

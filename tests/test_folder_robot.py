@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
-import inspect
 import json
+import re
 from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
 
 from dadyn import experiment
-from dadyn import registry as reg
 from dadyn.cli import app
 from dadyn.data.io import write_recording
+from dadyn.errors import DadynError
 from dadyn.experiment import Component, ExperimentConfig
 from dadyn.folder_robot import (
     FolderRobot,
@@ -25,15 +25,13 @@ from dadyn.folder_robot import (
     robot_label,
     validate_robot_params,
 )
-from dadyn.registry import PluginConfigError, UnknownPluginError
+from dadyn.registry import PluginConfigError
 from dadyn_microcat import MICROCAT_DESCRIPTOR
 from dadyn_ucat import UCAT_DESCRIPTOR
 from tests.data.factory import canonical_recording
 from tests.importers.factory import LAB_MAPPING, lab_log
 
 runner = CliRunner()
-WIRED = "validate_robot_params" in inspect.getsource(experiment.resolve_config)
-"""Whether ``resolve_config`` resolves robot folders yet (the lead wires it)."""
 
 
 def _robot_folder(root: Path, name: str, n_fins: int = 4, features: str = "") -> Path:
@@ -43,23 +41,6 @@ def _robot_folder(root: Path, name: str, n_fins: int = 4, features: str = "") ->
     d = base.model_copy(update={"name": name, "fins": base.fins[:n_fins]})
     (folder / "robot.toml").write_text(descriptor_to_toml(d) + features)
     return folder
-
-
-@pytest.fixture
-def resolve_config_accepts_folders(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Until ``resolve_config`` is wired, route its robot lookups through
-    :func:`validate_robot_params`, exactly as the wiring will."""
-    if WIRED:
-        return
-
-    class _Robots:
-        def validate_params(self, name, params=None, *, loc=None):
-            return validate_robot_params(name, params, loc=loc or "robot")
-
-    real = experiment.registry
-    monkeypatch.setattr(
-        experiment, "registry", lambda kind: _Robots() if kind == "robots" else real(kind)
-    )
 
 
 def test_robot_toml_round_trips(tmp_path: Path) -> None:
@@ -172,9 +153,7 @@ def _import_lab(root: Path, robot: str, mapping: str, n_fins: int) -> None:
         assert res.exit_code == 0, res.output
 
 
-def test_dadyn_run_on_two_robot_folders(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, resolve_config_accepts_folders: None
-) -> None:
+def test_dadyn_run_on_two_robot_folders(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
     _robot_folder(tmp_path / "labs", "bigbot")
     small = _robot_folder(tmp_path / "labs", "smallbot", n_fins=2)
@@ -207,38 +186,105 @@ def test_dadyn_run_on_two_robot_folders(
     assert manifest["config"]["source"]["name"] == "./labs/bigbot"
 
 
-@pytest.mark.xfail(
-    not WIRED,
-    reason="resolve_config does not resolve robot folders yet",
-    raises=UnknownPluginError,
-    strict=True,
-)
 def test_resolve_config_accepts_robot_folders(tmp_path: Path) -> None:
     folder = _robot_folder(tmp_path, "bigbot")
     config = ExperimentConfig(source=Component(name=str(folder)))
     resolved = experiment.resolve_config(config)
     assert resolved.source == Component(name=str(folder), params={"recordings": "."})
     assert resolved.target.name == "microcat"
-    assert reg.robots.names()
 
 
-def test_feature_set_messages_for_plugins_and_frequencies() -> None:
-    shared = [canonical_recording("a", n_fins=4)]
-    per_fin = [canonical_recording("b", n_fins=4, per_fin_freq=True)]
-    two = [canonical_recording("c", n_fins=2)]
+FEATURE_SETS = {
+    "shared": {"n_fins": 4},
+    "per-fin": {"n_fins": 4, "per_fin_freq": True},
+    "two-fins": {"n_fins": 2},
+}
+
+
+def test_equal_feature_sets_pass() -> None:
+    shared = [canonical_recording("a", **FEATURE_SETS["shared"])]  # type: ignore[arg-type]
     check_feature_sets(shared, shared, source_name="ucat", target_name="microcat")
-    with pytest.raises(ValueError) as info:
-        check_feature_sets(shared, per_fin, source_name="ucat", target_name="tri")
+
+
+@pytest.mark.parametrize(
+    ("source", "target", "message"),
+    [
+        (
+            ("ucat", "shared"),
+            ("tri", "per-fin"),
+            "'ucat' has fin_freq and 'tri' has fin1_freq, fin2_freq, fin3_freq, fin4_freq; give "
+            "both the same frequency columns (one shared fin_freq, or fin{i}_freq for every "
+            "fin), e.g. by importing one robot again with [columns.fin_freq] in its mapping",
+        ),
+        (
+            ("tri", "two-fins"),
+            ("ucat", "shared"),
+            "only 'ucat' has fin3_amp, fin3_offset, fin4_amp, fin4_offset; map them onto one fin "
+            "layout for 'tri' (a robot folder maps them in the [features] table of its "
+            "robot.toml)",
+        ),
+    ],
+    ids=["frequencies", "plugins"],
+)
+def test_feature_set_messages_for_plugins_and_frequencies(
+    source: tuple[str, str], target: tuple[str, str], message: str
+) -> None:
+    recordings = [
+        [canonical_recording(name, **FEATURE_SETS[kind])]  # type: ignore[arg-type]
+        for name, kind in (source, target)
+    ]
+    with pytest.raises(DadynError) as info:
+        check_feature_sets(*recordings, source_name=source[0], target_name=target[0])
     assert str(info.value) == (
-        "robots 'ucat' and 'tri' have different features: 'ucat' has fin_freq and 'tri' has "
-        "fin1_freq, fin2_freq, fin3_freq, fin4_freq; give both the same frequency columns (one "
-        "shared fin_freq, or fin{i}_freq for every fin), e.g. by importing one robot again "
-        "with [columns.fin_freq] in its mapping"
+        f"robots {source[0]!r} and {target[0]!r} have different features: {message}"
     )
-    with pytest.raises(ValueError) as info:
-        check_feature_sets(two, shared, source_name="tri", target_name="ucat")
-    assert str(info.value) == (
-        "robots 'tri' and 'ucat' have different features: only 'ucat' has fin3_amp, "
-        "fin3_offset, fin4_amp, fin4_offset; map them onto one fin layout for 'tri' (a robot "
-        "folder maps them in the [features] table of its robot.toml)"
+
+
+def _shown_ratios(stdout: str) -> dict[str, str]:
+    return dict(
+        re.findall(r"│ (length|hull diameter|fin area|fin length|mass)\s+│\s+(\S+) │", stdout)
     )
+
+
+def test_robots_show_takes_folders_for_both_robots(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    _robot_folder(tmp_path / "labs", "bigbot")
+    orca_file = _robot_folder(tmp_path / "labs", "orca", n_fins=2) / "robot.toml"
+    text = orca_file.read_text()
+    orca_file.write_text(text.replace(f"mass = {MICROCAT_DESCRIPTOR.mass!r}", "mass = 3.0", 1))
+    orca = load_robot_file(orca_file)[0]
+    assert orca.mass == 3.0
+    env = {"COLUMNS": "200"}
+    for ref, vs, ratios in (
+        ("./labs/bigbot", "microcat", UCAT_DESCRIPTOR.scale_ratios(MICROCAT_DESCRIPTOR)),
+        ("ucat", "./labs/orca", UCAT_DESCRIPTOR.scale_ratios(orca)),
+    ):
+        res = runner.invoke(app, ["robots", "show", ref, "--vs", vs], env=env)
+        assert res.exit_code == 0, res.output
+        assert _shown_ratios(res.stdout) == {
+            "length": f"{ratios.length:.2f}",
+            "hull diameter": f"{ratios.diameter:.2f}",
+            "fin area": f"{ratios.fin_area:.2f}",
+            "fin length": f"{ratios.fin_length:.2f}",
+            "mass": f"{ratios.mass:.2f}",
+        }
+    res = runner.invoke(app, ["robots", "show", "ucat", "--vs", "./labs/none"], env=env)
+    assert res.exit_code == 1
+    assert res.stderr.strip() == "error: ./labs/none: robot folder not found"
+
+
+def test_recordings_validate_against_a_robot_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    _robot_folder(tmp_path, "smallbot", n_fins=2)
+    write_recording(canonical_recording("r", n_fins=4, n_rows=20), tmp_path / "r.parquet")
+    args = ["recordings", "validate", "r.parquet", "--robot"]
+    res = runner.invoke(app, [*args, "./smallbot"])
+    assert res.exit_code == 1
+    assert "r.parquet: has 4 fins (fin1..fin4), robot 'smallbot' has 2" in res.stderr
+    res = runner.invoke(app, [*args, "./nobot"])
+    assert res.exit_code == 1
+    assert res.stderr.strip() == "error: ./nobot: robot folder not found"

@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from dadyn.cli.errors import CliError
+
 
 def report(
     run_dir: Annotated[Path, typer.Argument(help="A run folder written by `dadyn run`.")],
@@ -20,16 +22,10 @@ def report(
     Reads results.json, results.csv, predictions.npz, embeddings.npz and manifest.json.
     """
     from dadyn.report.render import render_report
-    from dadyn.report.saved import RunFolderError
 
     if not smooth > 0:
-        typer.echo(f"error: --smooth must be a positive number of seconds, got {smooth}", err=True)
-        raise typer.Exit(1)
-    try:
-        written = render_report(run_dir, smooth_s=smooth)
-    except RunFolderError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(1) from None
+        raise CliError(f"--smooth must be a positive number of seconds, got {smooth}")
+    written = render_report(run_dir, smooth_s=smooth)
     pngs = [p for p in written if p.suffix == ".png"]
     typer.echo(f"report: {written[1]} and {written[0]}")
     if pngs:

@@ -1,0 +1,55 @@
+"""``dadyn simulate ROBOT --out DIR``: a simulated robot's dataset as canonical recordings."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from dadyn.cli.console import console
+from dadyn.cli.errors import CliError
+
+
+def simulate(
+    robot: Annotated[str, typer.Argument(help="A simulated robot plugin (ucat, microcat).")],
+    out: Annotated[Path, typer.Option(help="Folder for the canonical recordings.")],
+    minutes: Annotated[float, typer.Option(help="Minutes of training data.")] = 20.0,
+    seed: Annotated[int, typer.Option(help="Dataset seed.")] = 0,
+    workers: Annotated[int, typer.Option(help="Parallel simulation processes.")] = 2,
+    force: Annotated[bool, typer.Option(help="Overwrite existing recordings.")] = False,
+) -> None:
+    """Simulate a robot's dataset: training, validation and three test recordings."""
+    import time
+
+    from dadyn.data.io import read_recording
+    from dadyn.folder_robot import resolve_robot
+    from dadyn.sim.dataset import simulate_dataset
+    from dadyn.sim.robot import SimulatedRobot
+
+    if minutes <= 0:
+        raise CliError(f"--minutes must be positive, got {minutes:g}")
+    plugin = resolve_robot(robot)
+    if not isinstance(plugin, SimulatedRobot):
+        raise CliError(f"robot {robot!r} is not simulated: it has no hydrodynamic parameters")
+    started = time.perf_counter()
+    paths = simulate_dataset(
+        plugin.descriptor(),
+        plugin.hydrodynamics(),
+        minutes=minutes,
+        seed=seed,
+        out_dir=out,
+        force=force,
+        workers=workers,
+    )
+    table = Table(title=f"{robot}: {len(paths)} recordings in {out}")
+    for col in ("recording", "split", "rows", "minutes"):
+        table.add_column(col)
+    for path in paths:
+        rec = read_recording(path, validate=False)
+        table.add_row(
+            rec.recording_id, str(rec.meta.split), str(len(rec.table)), f"{rec.duration / 60:.1f}"
+        )
+    console.print(table)
+    console.print(f"simulated in {time.perf_counter() - started:.1f} s")
