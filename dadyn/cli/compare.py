@@ -14,7 +14,7 @@ from dadyn.cli.errors import CliError
 from dadyn.cli.run import CacheOpt, EpochsOpt, QuietOpt, SourceOpt, TargetOpt
 
 if TYPE_CHECKING:
-    from dadyn.compare import CompareGrid, CompareResult
+    from dadyn.compare import CompareResult
 
 DEFAULT_ALIGNERS = "mmd,kl,dann,coral,none"
 
@@ -82,39 +82,15 @@ def _cell(mean: float, std: float) -> str:
     return f"{mean:.4f}" if math.isnan(std) else f"{mean:.4f} ± {std:.4f}"
 
 
-def _grid(
-    *,
-    source: str | None,
-    target: str | None,
-    aligners: str,
-    encoders: str,
-    seeds: str,
-    epochs: int | None,
-    ablations: str | None,
-    config: Path | None,
-    overrides: list[str],
-    workers: int | None,
-) -> CompareGrid:
-    """The grid the flags describe, on the base config of :func:`experiment_config_data`."""
-    from dadyn.compare import CompareGrid
-    from dadyn.config_file import experiment_config_data
-
-    aligner_names = _names(aligners, "--aligners")
-    encoder_names = _names(encoders, "--encoders")
-    n_seeds = _seeds(seeds)
-    ablation_names = _names(ablations, "--ablations") if ablations else ()
-    if workers is not None and workers < 1:
-        raise CliError(f"--workers must be at least 1, got {workers}")
-    base_items, aligner_items, encoder_items = _split_overrides(overrides)
-    flags = {"source.name": source, "target.name": target, "train.epochs": epochs}
-    return CompareGrid(
-        base=experiment_config_data(config, flags, base_items),
-        aligners=aligner_names,
-        encoders=encoder_names,
-        seeds=n_seeds,
-        ablations=ablation_names,
-        aligner_params=_params(aligner_items),
-        encoder_params=_params(encoder_items),
+def _axes(
+    aligners: str, encoders: str, seeds: str, ablations: str | None
+) -> tuple[tuple[str, ...], tuple[str, ...], int, tuple[str, ...]]:
+    """The grid's aligner names, encoder names, seed count and ablations, from the flags."""
+    return (
+        _names(aligners, "--aligners"),
+        _names(encoders, "--encoders"),
+        _seeds(seeds),
+        _names(ablations, "--ablations") if ablations else (),
     )
 
 
@@ -209,19 +185,24 @@ def compare(
     Finished cells (same resolved config) are skipped on a rerun; changed ones are rerun.
     """
     from dadyn.cli.progress import RichReporter
-    from dadyn.compare import plan, run_compare
+    from dadyn.compare import CompareGrid, plan, run_compare
+    from dadyn.config_file import experiment_config_data
 
-    grid = _grid(
-        source=source,
-        target=target,
-        aligners=aligners,
-        encoders=encoders,
-        seeds=seeds,
-        epochs=epochs,
-        ablations=ablations,
-        config=config,
-        overrides=list(override or []),
-        workers=workers,
+    aligner_names, encoder_names, n_seeds, ablation_names = _axes(
+        aligners, encoders, seeds, ablations
+    )
+    if workers is not None and workers < 1:
+        raise CliError(f"--workers must be at least 1, got {workers}")
+    base_items, aligner_items, encoder_items = _split_overrides(list(override or []))
+    flags = {"source.name": source, "target.name": target, "train.epochs": epochs}
+    grid = CompareGrid(
+        base=experiment_config_data(config, flags, base_items),
+        aligners=aligner_names,
+        encoders=encoder_names,
+        seeds=n_seeds,
+        ablations=ablation_names,
+        aligner_params=_params(aligner_items),
+        encoder_params=_params(encoder_items),
     )
     cells = plan(grid)
     first = cells[0].config

@@ -5,14 +5,15 @@ from __future__ import annotations
 
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from dadyn.importers.report import ImportReport
+if TYPE_CHECKING:
+    from dadyn.importers.report import ImportReport
 
 import_app = typer.Typer(
     help="Import lab logs (CSV, Parquet, ROS 1/2 bags) as canonical recordings.",
