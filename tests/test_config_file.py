@@ -1,0 +1,62 @@
+"""One config path for ``dadyn run`` and ``dadyn compare``: defaults, file, flags, overrides."""
+
+from __future__ import annotations
+
+import pickle
+import re
+from pathlib import Path
+
+import pytest
+
+from dadyn.config_file import ConfigFileError, experiment_config, experiment_config_data
+from dadyn.errors import DadynError
+from dadyn.experiment import ExperimentConfig
+from dadyn.registry import PluginConfigError, registry
+
+
+def test_file_then_flags_then_overrides_lay_over_the_defaults(tmp_path: Path) -> None:
+    file = tmp_path / "exp.toml"
+    file.write_text('seed = 5\n[train]\nepochs = 7\n[aligner]\nname = "coral"\n')
+    flags = {"train.epochs": 3, "seed": None, "encoder.name": "gru"}
+    data = experiment_config_data(file, flags, ["train.lambda_dyn=0.25"])
+    defaults = ExperimentConfig().model_dump(mode="json")
+    assert data["seed"] == 5
+    assert data["train"]["epochs"] == 3
+    assert data["train"]["lambda_dyn"] == 0.25
+    assert data["aligner"]["name"] == "coral"
+    assert data["encoder"]["name"] == "gru"
+    assert data["window"] == defaults["window"]
+    assert experiment_config_data(file, flags, ["train.epochs=2"])["train"]["epochs"] == 2
+    assert experiment_config_data(None, {}) == defaults
+
+
+def test_the_config_is_validated_and_resolved_once() -> None:
+    cfg = experiment_config(None, {"aligner.name": "mmd", "train.epochs": 4}, [])
+    assert cfg.train.epochs == 4
+    assert cfg.aligner.params == registry("aligners").validate_params("mmd", {}).model_dump(
+        mode="json"
+    )
+    assert cfg.aligner.params["bandwidth"] == "median"
+
+
+def test_bad_configs_are_located() -> None:
+    with pytest.raises(ConfigFileError) as info:
+        experiment_config(None, {"train.epochs": None}, ["train.lamda_dyn=0", "seed=x"])
+    assert str(info.value) == (
+        "invalid experiment config:\n"
+        "  train.lamda_dyn: Extra inputs are not permitted (got 0)\n"
+        "  seed: Input should be a valid integer, unable to parse string as an integer "
+        "(got 'x')"
+    )
+    assert isinstance(info.value, DadynError)
+    assert str(pickle.loads(pickle.dumps(info.value))) == str(info.value)
+    with pytest.raises(PluginConfigError) as plugin:
+        experiment_config(None, {}, ["aligner.params.sigma=-1"])
+    assert str(plugin.value) == (
+        "invalid experiment config:\n"
+        "  aligner.params.sigma: Input should be greater than 0 (got -1)"
+    )
+    with pytest.raises(
+        ConfigFileError, match=re.escape("override 'train.epochs' is not of the form key=value")
+    ):
+        experiment_config_data(None, {}, ["train.epochs"])
