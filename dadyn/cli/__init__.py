@@ -1,0 +1,63 @@
+"""The ``dadyn`` command line: a thin Typer layer over the library.
+
+One module per concern: :mod:`~dadyn.cli.plugins`, :mod:`~dadyn.cli.robots`,
+:mod:`~dadyn.cli.recordings`, :mod:`~dadyn.cli.simulate`, :mod:`~dadyn.cli.run`,
+:mod:`~dadyn.cli.compare`, :mod:`~dadyn.cli.report` and :mod:`~dadyn.cli.imports`; every
+command's errors reach the terminal through :mod:`~dadyn.cli.errors`.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from dadyn import __version__
+from dadyn.cli.compare import compare
+from dadyn.cli.errors import ErrorReportingGroup
+from dadyn.cli.imports import import_app
+from dadyn.cli.plugins import plugins_app
+from dadyn.cli.recordings import recordings_app
+from dadyn.cli.report import report
+from dadyn.cli.robots import robots_app
+from dadyn.cli.run import run
+from dadyn.cli.simulate import simulate
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    name="dadyn",
+    help="Transfer learned dynamics models between morphologically similar robots.",
+    no_args_is_help=True,
+    add_completion=False,
+    cls=ErrorReportingGroup,
+)
+app.add_typer(plugins_app, name="plugins")
+app.add_typer(robots_app, name="robots")
+app.add_typer(recordings_app, name="recordings")
+app.command("simulate")(simulate)
+app.command("run")(run)
+app.command("report")(report)
+app.command("compare")(compare)
+app.add_typer(import_app, name="import")
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"dadyn {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+    ] = False,
+) -> None:
+    """dadyn: domain-adapted dynamics for robot siblings."""
+
+
+def main() -> None:
+    """Entry point of the ``dadyn`` console script."""
+    app()

@@ -1,0 +1,214 @@
+"""``dadyn compare``: a thin command over :mod:`dadyn.compare`."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+from rich.table import Table
+
+from dadyn.cli.console import console
+from dadyn.cli.errors import CliError
+from dadyn.cli.run import CacheOpt, EpochsOpt, QuietOpt, SourceOpt, TargetOpt
+
+if TYPE_CHECKING:
+    from dadyn.compare import CompareResult
+
+DEFAULT_ALIGNERS = "mmd,kl,dann,coral,none"
+
+
+def _names(text: str, flag: str) -> tuple[str, ...]:
+    names = [n.strip() for n in text.split(",")]
+    if not any(names):
+        raise CliError(f"{flag} names nothing")
+    if not all(names):
+        raise CliError(f"{flag} has an empty name in {text!r}")
+    for name in names:
+        if names.count(name) > 1:
+            raise CliError(f"{flag} names {name!r} twice")
+    return tuple(names)
+
+
+def _seeds(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1 or str(value) != text.strip():
+        raise CliError(f"--seeds must be a positive whole number of seeds, got {text!r}")
+    return value
+
+
+def _split_overrides(
+    overrides: list[str],
+) -> tuple[list[str], dict[str, list[str]], dict[str, list[str]]]:
+    """Base-config overrides, and ``aligners.<name>.<param>`` / ``encoders.<name>.<param>``
+    overrides per plugin name (as ``<param>=<value>``)."""
+    base: list[str] = []
+    per: dict[str, dict[str, list[str]]] = {"aligners": {}, "encoders": {}}
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        parts = key.strip().split(".")
+        if sep and parts[0] in per:
+            if len(parts) < 3 or not all(parts):
+                raise CliError(
+                    f"-o {item}: give plugin parameters as {parts[0]}.<name>.<parameter>=<value>"
+                )
+            per[parts[0]].setdefault(parts[1], []).append(".".join(parts[2:]) + "=" + value)
+        elif sep and parts[0] in ("aligner", "encoder", "seed"):
+            flag = {"aligner": "--aligners", "encoder": "--encoders", "seed": "--seeds"}[parts[0]]
+            raise CliError(
+                f"-o {item}: compare sets {parts[0]} per cell; use {flag}"
+                + (
+                    f", and -o {parts[0]}s.<name>.<parameter>=<value> for parameters"
+                    if parts[0] != "seed"
+                    else ""
+                )
+            )
+        else:
+            base.append(item)
+    return base, per["aligners"], per["encoders"]
+
+
+def _params(overrides: dict[str, list[str]]) -> dict[str, dict[str, Any]]:
+    from dadyn.config_file import apply_overrides
+
+    return {name: apply_overrides({}, items) for name, items in overrides.items()}
+
+
+def _cell(mean: float, std: float) -> str:
+    return f"{mean:.4f}" if math.isnan(std) else f"{mean:.4f} ± {std:.4f}"
+
+
+def _axes(
+    aligners: str, encoders: str, seeds: str, ablations: str | None
+) -> tuple[tuple[str, ...], tuple[str, ...], int, tuple[str, ...]]:
+    """The grid's aligner names, encoder names, seed count and ablations, from the flags."""
+    return (
+        _names(aligners, "--aligners"),
+        _names(encoders, "--encoders"),
+        _seeds(seeds),
+        _names(ablations, "--ablations") if ablations else (),
+    )
+
+
+def _rmse_table(result: CompareResult) -> Table:
+    rows = result.table[result.table["model"] == "AE source head"]
+    table = Table(title="AE source head (zero-shot on the target): RMSE, mean ± std over seeds")
+    for col in ("aligner", "encoder", "variant", "RMSE vx", "RMSE vy", "RMSE wz"):
+        table.add_column(col, justify="right" if col.startswith("RMSE") else "left")
+    for _, r in rows.iterrows():
+        table.add_row(
+            r["aligner"],
+            r["encoder"],
+            r["variant"],
+            *(_cell(r[f"rmse_{c}_mean"], r[f"rmse_{c}_std"]) for c in ("vx", "vy", "wz")),
+        )
+    return table
+
+
+def _divergence_table(result: CompareResult) -> Table:
+    div = Table(title="each aligner's divergence on the test latents: none → aligned")
+    for col in ("aligner", "encoder", "measure", "none", "aligned", "reduced"):
+        div.add_column(col)
+    for (a, e, m), g in result.divergence.groupby(["aligner", "encoder", "measure"], sort=False):
+        div.add_row(
+            a,
+            e,
+            m,
+            f"{g['none'].mean():.4g}",
+            f"{g['aligned'].mean():.4g}",
+            f"{int(g['reduced'].sum())} of {len(g)} seeds",
+        )
+    return div
+
+
+def _print_result(result: CompareResult, folder: Path) -> None:
+    from dadyn.compare import best_line
+
+    console.print(_rmse_table(result))
+    if not result.divergence.empty:
+        console.print(_divergence_table(result))
+    console.print(best_line(result.best), soft_wrap=True)
+    console.print(
+        f"cells: {result.count('ran')} run, {result.count('rerun')} rerun (config changed or "
+        f"incomplete), {result.count('skipped')} skipped (finished), "
+        f"{result.count('failed')} failed",
+        soft_wrap=True,
+    )
+    console.print(f"results in {folder}/", soft_wrap=True)
+    for key, message in result.errors.items():
+        typer.echo(f"error: cell {key} failed: {message}", err=True)
+
+
+def compare(
+    source: SourceOpt = None,
+    target: TargetOpt = None,
+    aligners: Annotated[
+        str, typer.Option(help="Comma-separated aligner plugins.")
+    ] = DEFAULT_ALIGNERS,
+    encoders: Annotated[str, typer.Option(help="Comma-separated encoder plugins.")] = "cnn",
+    seeds: Annotated[str, typer.Option(help="Seeds per combination (0, 1, …).")] = "3",
+    epochs: EpochsOpt = None,
+    ablations: Annotated[
+        str | None,
+        typer.Option(
+            help="Comma-separated: dyn (λ_dyn = 0), align (λ_align = 0); for the first "
+            "aligner and encoder."
+        ),
+    ] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Comparison folder (default runs/compare-<robots>).")
+    ] = None,
+    config: Annotated[
+        Path | None, typer.Option("--config", help="Base experiment config (TOML, JSON, YAML).")
+    ] = None,
+    override: Annotated[
+        list[str] | None,
+        typer.Option(
+            "-o",
+            "--override",
+            help="key=value on the base config (-o train.batch_size=128), or a plugin's "
+            "parameter (-o aligners.mmd.sigma=0.5, -o encoders.gru.hidden=64).",
+        ),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Cells run at once (default: one per CPU core).")
+    ] = None,
+    cache_dir: CacheOpt = None,
+    quiet: QuietOpt = False,
+) -> None:
+    """Compare aligners × encoders over seeds: a table, a plot and each aligner's divergence.
+
+    Finished cells (same resolved config) are skipped on a rerun; changed ones are rerun.
+    """
+    from dadyn.cli.progress import RichReporter
+    from dadyn.compare import CompareGrid, plan, run_compare
+    from dadyn.config_file import experiment_config_data
+
+    aligner_names, encoder_names, n_seeds, ablation_names = _axes(
+        aligners, encoders, seeds, ablations
+    )
+    if workers is not None and workers < 1:
+        raise CliError(f"--workers must be at least 1, got {workers}")
+    base_items, aligner_items, encoder_items = _split_overrides(list(override or []))
+    flags = {"source.name": source, "target.name": target, "train.epochs": epochs}
+    grid = CompareGrid(
+        base=experiment_config_data(config, flags, base_items),
+        aligners=aligner_names,
+        encoders=encoder_names,
+        seeds=n_seeds,
+        ablations=ablation_names,
+        aligner_params=_params(aligner_items),
+        encoder_params=_params(encoder_items),
+    )
+    cells = plan(grid)
+    first = cells[0].config
+    folder = out or Path("runs") / f"compare-{first.source.name}-to-{first.target.name}"
+    with RichReporter(console, quiet=quiet) as reporter:
+        result = run_compare(grid, folder, workers=workers, cache_dir=cache_dir, reporter=reporter)
+    _print_result(result, folder)
+    if result.errors:
+        raise typer.Exit(1)
