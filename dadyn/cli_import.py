@@ -1,7 +1,9 @@
-"""``dadyn import csv|parquet|rosbag INPUT --mapping MAP.toml --out DIR``: lab logs → canonical
-recordings, with the import report printed as a table."""
+"""``dadyn import FORMAT INPUT --mapping MAP.toml --out DIR``: lab logs → canonical recordings,
+one command per entry of :data:`dadyn.importers.pipeline.FORMATS`, with the import report
+printed as a table on a wide console and as a compact summary on a narrow one or a pipe."""
 
-from __future__ import annotations
+# No ``from __future__ import annotations``: each command's INPUT argument is built from its
+# format's entry, so typer must see the annotation as an object, not as a string.
 
 from enum import StrEnum
 from pathlib import Path
@@ -12,13 +14,16 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from dadyn.importers.report import ImportReport
+from dadyn.importers.pipeline import FORMATS, InputFormat
+from dadyn.importers.report import ColumnReport, ImportReport
 
 import_app = typer.Typer(
-    help="Import lab logs (CSV, Parquet, ROS 1/2 bags) as canonical recordings.",
+    help="Import lab logs (CSV, Parquet, ROS 1/2 bags, MCAP files) as canonical recordings.",
     no_args_is_help=True,
 )
 console = Console()
+
+_COMPACT_COUNTS = ("in", "missing", "filled", "NaN out")
 
 
 class SplitChoice(StrEnum):
@@ -32,12 +37,16 @@ class TableChoice(StrEnum):
     csv = "csv"
 
 
-def report_table(report: ImportReport) -> Table:
-    """The import report as a rich table: one row per canonical column."""
-    table = Table(
-        title=f"{escape(report.recording_id)}: {report.rows_in} rows in, {report.rows_out} rows "
-        f"out at {report.sample_rate:g} Hz",
+def _title(report: ImportReport) -> str:
+    return (
+        f"{report.recording_id}: {report.rows_in} rows in, {report.rows_out} rows out at "
+        f"{report.sample_rate:g} Hz"
     )
+
+
+def report_table(report: ImportReport) -> Table:
+    """The import report as a rich table: one row per canonical column, every count."""
+    table = Table(title=escape(_title(report)))
     for col in ("column", "source", "kind", "rate in [Hz]"):
         table.add_column(col)
     for col in ("in", "missing", "dropped", "exact", "interpolated", "filled", "NaN out"):
@@ -59,6 +68,40 @@ def report_table(report: ImportReport) -> Table:
     return table
 
 
+def _compact_line(cells: tuple[str, ...], source: str, width: int) -> str:
+    column, kind, *counts = cells
+    head = f"{column:<12} {kind:<8}" + "".join(f" {n:>7}" for n in counts) + "  "
+    room = width - len(head)
+    if len(source) > room:
+        source = source[: max(room - 1, 0)] + "…"
+    return (head + source).rstrip()
+
+
+def report_lines(report: ImportReport, width: int) -> list[str]:
+    """The import report in lines of at most ``width`` characters: per column its kind, the
+    samples in, missing in, filled and NaN out, and its source (cut to fit); the other counts
+    are in ``<id>.import.json``."""
+
+    def cells(c: ColumnReport) -> tuple[str, ...]:
+        counts = (c.samples_in, c.missing_in, c.filled, c.nan_out)
+        return (c.column, c.kind, *map(str, counts))
+
+    lines = [_title(report)[:width]]
+    lines.append(_compact_line(("column", "kind", *_COMPACT_COUNTS), "source", width))
+    lines += [_compact_line(cells(c), c.source, width) for c in report.columns]
+    return lines
+
+
+def print_report(report: ImportReport, out: Console) -> None:
+    """The full table where it fits the console's width, else the compact lines."""
+    table = report_table(report)
+    if out.measure(table).maximum <= out.width:
+        out.print(table)
+        return
+    for line in report_lines(report, out.width):
+        out.print(line, markup=False, highlight=False, soft_wrap=True)
+
+
 def _run(
     kind: str,
     source: Path,
@@ -76,7 +119,7 @@ def _run(
 
     try:
         result = import_log(
-            kind,  # type: ignore[arg-type]
+            kind,
             source,
             mapping,
             out,
@@ -90,7 +133,7 @@ def _run(
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(1) from None
     report = result.report
-    console.print(report_table(report))
+    print_report(report, console)
     if report.dropped_rows:
         rows = ", ".join(f"{n} {why}" for why, n in report.dropped_rows.items())
         console.print(f"rows dropped: {rows}", soft_wrap=True)
@@ -103,7 +146,6 @@ def _run(
     )
 
 
-Input = Annotated[Path, typer.Argument(metavar="INPUT", help="The log to import.")]
 MappingOpt = Annotated[Path, typer.Option("--mapping", help="The mapping (TOML).")]
 OutOpt = Annotated[Path, typer.Option("--out", help="Folder for the recording.")]
 RobotOpt = Annotated[
@@ -120,48 +162,24 @@ ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an existing r
 FormatOpt = Annotated[TableChoice, typer.Option("--format", help="Recording table format.")]
 
 
-@import_app.command("csv")
-def import_csv(
-    source: Input,
-    mapping: MappingOpt,
-    out: OutOpt,
-    robot: RobotOpt = None,
-    recording_id: IdOpt = None,
-    split: SplitOpt = None,
-    force: ForceOpt = False,
-    table_format: FormatOpt = TableChoice.parquet,
-) -> None:
-    """Import a CSV log."""
-    _run("csv", source, mapping, out, robot, recording_id, split, force, table_format)
+def _add_command(name: str, fmt: InputFormat) -> None:
+    """Register ``dadyn import <name>`` for one input format."""
+
+    def command(
+        source: Annotated[Path, typer.Argument(metavar=fmt.argument, help=fmt.argument_help)],
+        mapping: MappingOpt,
+        out: OutOpt,
+        robot: RobotOpt = None,
+        recording_id: IdOpt = None,
+        split: SplitOpt = None,
+        force: ForceOpt = False,
+        table_format: FormatOpt = TableChoice.parquet,
+    ) -> None:
+        _run(name, source, mapping, out, robot, recording_id, split, force, table_format)
+
+    command.__doc__ = fmt.help
+    import_app.command(name)(command)
 
 
-@import_app.command("parquet")
-def import_parquet(
-    source: Input,
-    mapping: MappingOpt,
-    out: OutOpt,
-    robot: RobotOpt = None,
-    recording_id: IdOpt = None,
-    split: SplitOpt = None,
-    force: ForceOpt = False,
-    table_format: FormatOpt = TableChoice.parquet,
-) -> None:
-    """Import a Parquet log."""
-    _run("parquet", source, mapping, out, robot, recording_id, split, force, table_format)
-
-
-@import_app.command("rosbag")
-def import_rosbag(
-    source: Annotated[
-        Path, typer.Argument(metavar="BAG", help="A ROS 1 .bag file or a ROS 2 bag folder.")
-    ],
-    mapping: MappingOpt,
-    out: OutOpt,
-    robot: RobotOpt = None,
-    recording_id: IdOpt = None,
-    split: SplitOpt = None,
-    force: ForceOpt = False,
-    table_format: FormatOpt = TableChoice.parquet,
-) -> None:
-    """Import a ROS 1 or ROS 2 bag."""
-    _run("rosbag", source, mapping, out, robot, recording_id, split, force, table_format)
+for _name, _fmt in FORMATS.items():
+    _add_command(_name, _fmt)

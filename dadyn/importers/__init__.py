@@ -1,4 +1,4 @@
-"""Importers: a lab's CSV, Parquet or ROS bag logs → canonical recordings.
+"""Importers: a lab's CSV, Parquet, ROS bag or MCAP logs → canonical recordings.
 
 A TOML mapping (:mod:`~dadyn.importers.mapping`) names the source of each canonical column and
 its unit; the pipeline (:mod:`~dadyn.importers.pipeline`) checks the data, resamples it onto one
@@ -9,15 +9,17 @@ mapped, and writes the recording, its sidecar and an import report
 
 from dadyn.importers.errors import ImporterError, Issue, MappingError, SourceError
 from dadyn.importers.mapping import ImportMapping, load_mapping
-from dadyn.importers.pipeline import ImportResult, InputKind, import_log
+from dadyn.importers.pipeline import FORMATS, ImportResult, InputFormat, InputKind, import_log
 from dadyn.importers.report import ColumnReport, ImportReport, report_path
 
 __all__ = [
+    "FORMATS",
     "ColumnReport",
     "ImportMapping",
     "ImportReport",
     "ImportResult",
     "ImporterError",
+    "InputFormat",
     "InputKind",
     "Issue",
     "MappingError",

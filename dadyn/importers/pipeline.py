@@ -8,6 +8,8 @@ mapping and its SHA-256) and the import report ``<recording>.import.json``.
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
@@ -33,14 +35,27 @@ from dadyn.importers.errors import Issue, MappingError, SourceError
 from dadyn.importers.mapping import AccelerationSpec, ImportMapping, SourceKind, load_mapping
 from dadyn.importers.report import ColumnReport, ImportReport, report_path
 from dadyn.importers.resample import Counts, hold, linear, make_grid, place_frames
+from dadyn.importers.rosbag import read_rosbag
 from dadyn.importers.signals import Signal, SourceData, sha256_of
+from dadyn.importers.tabular import read_tabular
 
 if TYPE_CHECKING:
     from dadyn.robot import RobotDescriptor
 
-__all__ = ["Assembled", "ImportResult", "InputKind", "assemble", "import_log", "read_source"]
+__all__ = [
+    "FORMATS",
+    "Assembled",
+    "ImportResult",
+    "InputFormat",
+    "InputKind",
+    "assemble",
+    "import_log",
+    "input_format",
+    "read_source",
+]
 
-InputKind = Literal["csv", "parquet", "rosbag"]
+InputKind = str
+"""An input format's name: a key of :data:`FORMATS`."""
 _WRAPPED = ("roll", "yaw")
 _CUT_WARN = 0.5
 _MIN_STUCK_SAMPLES = 10
@@ -310,6 +325,100 @@ class Assembled:
     """Source time [s since the source's origin] of the table's first row."""
 
 
+def _check_signals(data: SourceData, mapping: ImportMapping, warnings: list[str]) -> None:
+    errors: list[Issue] = []
+    for s in data.signals:
+        if s.kind != "constant":
+            _check_signal(s, mapping, errors, warnings)
+    if errors:
+        raise SourceError(errors)
+
+
+def _slow_warnings(signals: list[Signal], rate: float) -> list[str]:
+    out = []
+    for s in signals:
+        slow = _rate_in(s) if s.kind == "linear" else None
+        if slow is not None and slow < 0.95 * rate:
+            out.append(
+                f"{s.place.what}: {s.name} is sampled at {slow:.4g} Hz, below the output rate "
+                f"{rate:g} Hz: upsampled by linear interpolation"
+            )
+    return out
+
+
+def _linear_column(
+    s: Signal,
+    mapping: ImportMapping,
+    grid: np.ndarray,
+    span: tuple[float, float],
+    errors: list[Issue],
+) -> _Column:
+    """Interpolate a sensor or label signal (angles unwrapped first); gaps over its ``max_gap``
+    inside ``span`` are errors for sensors, NaN for labels."""
+    values = s.values
+    wrapped = s.name in _WRAPPED and np.nanmax(np.abs(values)) <= math.pi + 1e-6
+    if s.name in _WRAPPED:
+        finite = np.isfinite(values)
+        values = values.copy()
+        values[finite] = np.unwrap(values[finite])
+    label = s.kind == "labels"
+    out, counts, gaps = linear(
+        s.time,
+        values,
+        grid,
+        max_gap=mapping.labels.max_gap if label else s.max_gap,
+        rate=mapping.sample_rate,
+        anti_alias=mapping.anti_alias,
+        nan_over_gaps=label,
+    )
+    if not label:
+        tol = 1e-9
+        start, end = span
+        errors += [
+            _gap_issue(s, g.a, g.b, g.seconds)
+            for g in gaps
+            if s.time[g.b] > start + tol and s.time[g.a] < end - tol
+        ]
+    return _Column(_wrap(out) if wrapped else out, counts, s, s.kind, s.source)
+
+
+def _resample(
+    data: SourceData,
+    mapping: ImportMapping,
+    grid: np.ndarray,
+    span: tuple[float, float],
+    errors: list[Issue],
+) -> dict[str, _Column]:
+    """Every signal on the grid: constants repeated, sensors interpolated, commands held,
+    poses placed frame by frame."""
+    columns: dict[str, _Column] = {}
+    for s in data.signals:
+        if s.kind == "constant":
+            values = np.full(grid.size, s.constant)
+            columns[s.name] = _Column(values, Counts(exact=grid.size), s, "constant", s.source)
+        elif s.kind in ("linear", "labels"):
+            columns[s.name] = _linear_column(s, mapping, grid, span, errors)
+        elif s.kind == "hold":
+            out, counts = hold(s.time, s.values, grid)
+            columns[s.name] = _Column(out, counts, s, "hold", s.source)
+    by_name = {s.name: s for s in data.signals}
+    poses = [by_name[c] for c in POSE_COLUMNS if c in by_name]
+    if poses and any(p.time is not poses[0].time for p in poses):
+        raise SourceError(
+            Issue(
+                str(data.path),
+                ", ".join(p.place.what for p in poses),
+                "pose_x, pose_y and pose_yaw must come from one time base (one file or topic)",
+            )
+        )
+    if poses:
+        frames = np.column_stack([p.values for p in poses])
+        placed, counts, _ = place_frames(poses[0].time, frames, grid, mapping.sample_rate)
+        for j, p in enumerate(poses):
+            columns[p.name] = _Column(placed[:, j], counts, p, "frames", p.source)
+    return columns
+
+
 def assemble(data: SourceData, mapping: ImportMapping, accel: AccelerationSpec) -> Assembled:
     """Check, resample and complete a source's signals into a canonical table.
 
@@ -325,77 +434,21 @@ def assemble(data: SourceData, mapping: ImportMapping, accel: AccelerationSpec) 
         Every problem found: all-NaN or stuck sensors, angles that look like degrees, gaps
         longer than ``max_gap``, signals that do not overlap, labels that cannot be had.
     """
-    errors: list[Issue] = []
     warnings = list(data.warnings)
     rate = mapping.sample_rate
-    by_name = {s.name: s for s in data.signals}
-    for s in data.signals:
-        if s.kind != "constant":
-            _check_signal(s, mapping, errors, warnings)
-    if errors:
-        raise SourceError(errors)
+    _check_signals(data, mapping, warnings)
     start, end = _span(data.signals, rate, str(data.path))
     warnings += _cut_warnings(data.signals, start, end)
     grid = make_grid(start, end, rate)
-    for s in data.signals:
-        slow = _rate_in(s) if s.kind == "linear" else None
-        if slow is not None and slow < 0.95 * rate:
-            warnings.append(
-                f"{s.place.what}: {s.name} is sampled at {slow:.4g} Hz, below the output rate "
-                f"{rate:g} Hz: upsampled by linear interpolation"
-            )
-    columns: dict[str, _Column] = {}
-    for s in data.signals:
-        if s.kind == "constant":
-            values = np.full(grid.size, s.constant)
-            columns[s.name] = _Column(values, Counts(exact=grid.size), s, "constant", s.source)
-        elif s.kind in ("linear", "labels"):
-            values = s.values
-            wrapped = s.name in _WRAPPED and np.nanmax(np.abs(values)) <= math.pi + 1e-6
-            if s.name in _WRAPPED:
-                finite = np.isfinite(values)
-                values = values.copy()
-                values[finite] = np.unwrap(values[finite])
-            label = s.kind == "labels"
-            out, counts, gaps = linear(
-                s.time,
-                values,
-                grid,
-                max_gap=mapping.labels.max_gap if label else s.max_gap,
-                rate=rate,
-                anti_alias=mapping.anti_alias,
-                nan_over_gaps=label,
-            )
-            if not label:
-                tol = 1e-9
-                errors += [
-                    _gap_issue(s, g.a, g.b, g.seconds)
-                    for g in gaps
-                    if s.time[g.b] > start + tol and s.time[g.a] < end - tol
-                ]
-            columns[s.name] = _Column(_wrap(out) if wrapped else out, counts, s, s.kind, s.source)
-        elif s.kind == "hold":
-            out, counts = hold(s.time, s.values, grid)
-            columns[s.name] = _Column(out, counts, s, "hold", s.source)
-    poses = [by_name[c] for c in POSE_COLUMNS if c in by_name]
-    if poses and any(p.time is not poses[0].time for p in poses):
-        raise SourceError(
-            Issue(
-                str(data.path),
-                ", ".join(p.place.what for p in poses),
-                "pose_x, pose_y and pose_yaw must come from one time base (one file or topic)",
-            )
-        )
-    if poses:
-        frames = np.column_stack([p.values for p in poses])
-        placed, counts, _ = place_frames(poses[0].time, frames, grid, rate)
-        for j, p in enumerate(poses):
-            columns[p.name] = _Column(placed[:, j], counts, p, "frames", p.source)
+    warnings += _slow_warnings(data.signals, rate)
+    errors: list[Issue] = []
+    columns = _resample(data, mapping, grid, (start, end), errors)
     if mapping.checks.degrees and (issue := _yaw_against_gyro(columns, rate)) is not None:
         errors.append(issue)
     if errors:
         raise SourceError(errors)
     time = grid - grid[0]
+    by_name = {s.name: s for s in data.signals}
     _labels(by_name, columns, time, mapping, data, errors, warnings)
     if errors:
         raise SourceError(errors)
@@ -434,19 +487,73 @@ def _column_report(name: str, col: _Column) -> ColumnReport:
     )
 
 
+Reader = Callable[[Path, ImportMapping], SourceData]
+"""Reads a log into signals with a mapping."""
+
+
+@dataclass(frozen=True)
+class InputFormat:
+    """One input format: its reader, the mapping it takes, and what ``dadyn import`` says."""
+
+    read: Reader
+    mapping_kind: SourceKind
+    help: str
+    argument: str = "INPUT"
+    argument_help: str = "The log to import."
+
+
+def _read_csv(path: Path, mapping: ImportMapping) -> SourceData:
+    return read_tabular(path, "csv", mapping)
+
+
+def _read_parquet(path: Path, mapping: ImportMapping) -> SourceData:
+    return read_tabular(path, "parquet", mapping)
+
+
+FORMATS: dict[str, InputFormat] = {
+    "csv": InputFormat(_read_csv, "tabular", "Import a CSV log."),
+    "parquet": InputFormat(_read_parquet, "tabular", "Import a Parquet log."),
+    "rosbag": InputFormat(
+        read_rosbag,
+        "rosbag",
+        "Import a ROS 1 or ROS 2 bag, or a bare MCAP file.",
+        "BAG",
+        "A ROS 1 .bag file, a ROS 2 bag folder, or a bare .mcap file.",
+    ),
+    "mcap": InputFormat(
+        read_rosbag,
+        "rosbag",
+        "Import a bare MCAP file of ROS 2 messages (Foxglove, the mcap CLI, any logger).",
+        "MCAP",
+        "An .mcap file (with or without a ROS 2 bag's metadata.yaml beside it).",
+    ),
+}
+"""Input format name → how it is read; ``dadyn import <name>`` exists for each."""
+
+
+def input_format(kind: InputKind, source: Path | str) -> InputFormat:
+    """The entry of :data:`FORMATS` named ``kind``.
+
+    Raises
+    ------
+    SourceError
+        No such format; the message lists the known ones.
+    """
+    fmt = FORMATS.get(kind)
+    if fmt is None:
+        known = ", ".join(sorted(FORMATS))
+        raise SourceError(
+            Issue(str(source), None, f"unknown input format {kind!r}; the known ones: {known}")
+        )
+    return fmt
+
+
 def read_source(kind: InputKind, path: Path, mapping: ImportMapping) -> SourceData:
-    """Read ``path`` as ``kind`` into signals (see :mod:`~dadyn.importers.tabular` and
-    :mod:`~dadyn.importers.rosbag`)."""
-    if kind == "rosbag":
-        from dadyn.importers.rosbag import read_rosbag
-
-        return read_rosbag(path, mapping)
-    from dadyn.importers.tabular import read_tabular
-
-    return read_tabular(path, kind, mapping)
+    """Read ``path`` as the format ``kind`` (a key of :data:`FORMATS`) into signals."""
+    return input_format(kind, path).read(path, mapping)
 
 
-def _acceleration(mapping: ImportMapping, kind: InputKind) -> AccelerationSpec:
+def _acceleration(mapping: ImportMapping, kind: SourceKind) -> AccelerationSpec:
     bag = mapping.rosbag
     if kind == "rosbag" and bag is not None and bag.imu is not None:
         return AccelerationSpec(gravity=bag.imu.gravity, frame="body", g=bag.imu.g)
@@ -487,13 +594,19 @@ def _check_descriptor(
 def _robot(
     robot: str | None, mapping: ImportMapping, out_dir: Path, source: str
 ) -> tuple[str, RobotDescriptor | None, str]:
-    """The robot name for the sidecar, its descriptor if known, and where it comes from."""
-    from dadyn.folder_robot import ROBOT_FILE, load_robot_file
-    from dadyn.registry import PluginError, registry
+    """The robot name for the sidecar, its descriptor if known, and where it comes from.
+
+    ``out_dir`` with ``robot.toml`` is a data-folder robot; otherwise a name that an installed
+    robot plugin has is that plugin (a plugin that fails to load raises its
+    :class:`~dadyn.registry.PluginError`), and any other name is only written down.
+    """
+    from dadyn.folder_robot import ROBOT_FILE, is_robot_path, resolve_robot
+    from dadyn.registry import registry
 
     toml = out_dir / ROBOT_FILE
     if toml.is_file():
-        descriptor, _ = load_robot_file(toml)
+        ref = str(out_dir) if is_robot_path(str(out_dir)) else os.path.join(".", out_dir)
+        descriptor = resolve_robot(ref).descriptor()
         for given, flag in ((robot, "--robot"), (mapping.robot, "the mapping's robot")):
             if given is not None and given != descriptor.name:
                 raise MappingError(
@@ -506,11 +619,46 @@ def _robot(
         return descriptor.name, descriptor, str(toml)
     name = robot or mapping.robot or out_dir.resolve().name
     if name in registry("robots").names():
-        try:
-            return name, registry("robots").create(name).descriptor(), "plugin"
-        except PluginError:
-            return name, None, ""
+        return name, resolve_robot(name).descriptor(), "plugin"
     return name, None, ""
+
+
+def _target(
+    source: Path, recording_id: str | None, out_dir: Path, table_format: str, force: bool
+) -> tuple[str, Path, Path]:
+    """The recording id, table path and report path; refuse to overwrite without ``force``."""
+    rid = recording_id or (source.name if source.is_dir() else source.stem)
+    if not rid.strip() or "/" in rid or "\\" in rid or rid.startswith("."):
+        raise SourceError(
+            Issue(str(source), None, f"recording id {rid!r} cannot be a file name; pass one")
+        )
+    target = out_dir / f"{rid}.{table_format}"
+    report_file = report_path(target)
+    if not force:
+        taken = [p for p in (target, sidecar_path(target), report_file) if p.exists()]
+        if taken:
+            raise exists_error(*taken)
+    return rid, target, report_file
+
+
+def _provenance(
+    kind: InputKind, source: Path, sha: str, mapping: Path, data: SourceData, start: float
+) -> dict[str, Any]:
+    from dadyn import __version__
+
+    provenance: dict[str, Any] = {
+        "importer": f"dadyn.importers ({kind})",
+        "dadyn_version": __version__,
+        "source": str(source.resolve()),
+        "source_format": data.format,
+        "source_sha256": sha,
+        "mapping": str(mapping.resolve()),
+        "mapping_sha256": sha256_of(mapping),
+        "time_origin": data.time_origin + start,
+    }
+    if data.origin_ns is not None:
+        provenance["time_origin_ns"] = data.origin_ns + round(start * 1e9)
+    return provenance
 
 
 def import_log(
@@ -530,7 +678,8 @@ def import_log(
     Parameters
     ----------
     kind
-        ``"csv"``, ``"parquet"`` or ``"rosbag"`` (ROS 1 ``.bag`` file or ROS 2 bag folder).
+        A key of :data:`FORMATS`: ``"csv"``, ``"parquet"``, ``"rosbag"`` (ROS 1 ``.bag`` file,
+        ROS 2 bag folder or bare ``.mcap`` file) or ``"mcap"``.
     source
         The log.
     mapping
@@ -540,7 +689,7 @@ def import_log(
         (its name is then the robot's, and fin count and sample rate are checked against it).
     robot
         Robot name for the sidecar (default: ``robot.toml``'s, the mapping's, or the folder's
-        name).
+        name); an installed robot plugin's name checks the mapping against its descriptor.
     recording_id
         Default: the log's file name without suffix.
     split
@@ -553,55 +702,34 @@ def import_log(
     Raises
     ------
     MappingError, SourceError
-        A bad mapping, or a log that cannot become a recording; every problem listed.
+        A bad mapping, an unknown format, or a log that cannot become a recording; every
+        problem listed.
+    PluginError
+        The robot names an installed plugin that fails to load.
     FileExistsError
         The recording, sidecar or report exists and ``force`` is false.
     """
     source, mapping_path, out_dir = Path(source), Path(mapping), Path(out_dir)
-    mapping_kind: SourceKind = "rosbag" if kind == "rosbag" else "tabular"
-    spec = load_mapping(mapping_path, mapping_kind)
+    fmt = input_format(kind, source)
+    spec = load_mapping(mapping_path, fmt.mapping_kind)
     name, descriptor, where = _robot(robot, spec, out_dir, str(mapping_path))
     if descriptor is not None:
-        _check_descriptor(spec, mapping_kind, descriptor, where, str(mapping_path))
-    rid = recording_id or (source.name if source.is_dir() else source.stem)
-    if not rid.strip() or "/" in rid or "\\" in rid or rid.startswith("."):
-        raise SourceError(
-            Issue(str(source), None, f"recording id {rid!r} cannot be a file name; pass one")
-        )
-    target = out_dir / f"{rid}.{table_format}"
-    report_file = report_path(target)
-    if not force:
-        taken = [p for p in (target, sidecar_path(target), report_file) if p.exists()]
-        if taken:
-            raise exists_error(*taken)
+        _check_descriptor(spec, fmt.mapping_kind, descriptor, where, str(mapping_path))
+    rid, target, report_file = _target(source, recording_id, out_dir, table_format, force)
 
-    data = read_source(kind, source, spec)
-    made = assemble(data, spec, _acceleration(spec, kind))
+    data = fmt.read(source, spec)
+    made = assemble(data, spec, _acceleration(spec, fmt.mapping_kind))
     table, warnings = made.table, made.warnings
     split = split or spec.split
     if split is None:
         warnings.append("no split hint: pass --split train|val|test (dadyn run needs one)")
     sha = sha256_of(source)
-    from dadyn import __version__
-
-    provenance: dict[str, Any] = {
-        "importer": f"dadyn.importers ({kind})",
-        "dadyn_version": __version__,
-        "source": str(source.resolve()),
-        "source_format": data.format,
-        "source_sha256": sha,
-        "mapping": str(mapping_path.resolve()),
-        "mapping_sha256": sha256_of(mapping_path),
-        "time_origin": data.time_origin + made.start,
-    }
-    if data.origin_ns is not None:
-        provenance["time_origin_ns"] = data.origin_ns + round(made.start * 1e9)
     meta = RecordingMeta(
         robot=name,
         recording_id=rid,
         sample_rate=spec.sample_rate,
         split=split,
-        provenance=provenance,
+        provenance=_provenance(kind, source, sha, mapping_path, data, made.start),
     )
     recording = Recording(meta=meta, table=table)
     write_recording(recording, target, force=force)

@@ -43,7 +43,7 @@ class ImportReport(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     source: str
-    source_format: Literal["csv", "parquet", "rosbag1", "rosbag2"]
+    source_format: Literal["csv", "parquet", "rosbag1", "rosbag2", "mcap"]
     source_sha256: str
     mapping: str
     recording: str = Field(description="the recording table written")

@@ -33,14 +33,15 @@ import numpy as np
 from dadyn.importers.checks import Place, check_times
 from dadyn.importers.errors import Issue, SourceError
 from dadyn.importers.mapping import ImportMapping, RosbagSpec, normalize_msgtype
-from dadyn.importers.signals import Signal, SourceData, kind_of
+from dadyn.importers.mcap_file import McapFile
+from dadyn.importers.signals import Signal, SourceData, constant_signals, kind_of
 from dadyn.importers.tabular import si_values
 from dadyn.importers.units import unit_factor
 
 if TYPE_CHECKING:
     from rosbags.highlevel import AnyReader
 
-__all__ = ["bag_paths", "quaternion_to_euler", "read_rosbag"]
+__all__ = ["bag_paths", "quaternion_to_euler", "read_rosbag", "source_format"]
 
 IMU_TYPE = "sensor_msgs/msg/Imu"
 POSE_TYPES = {
@@ -62,22 +63,39 @@ def quaternion_to_euler(
     return roll, pitch, yaw
 
 
-def bag_paths(path: Path) -> list[Path]:
-    """What AnyReader opens: a ROS 1 ``.bag`` file, or a ROS 2 bag folder (also when given
-    one of its ``.db3``/``.mcap`` files)."""
+def source_format(path: Path) -> str:
+    """``"rosbag1"`` for a ``.bag`` file, ``"rosbag2"`` for a ROS 2 bag folder (or one of its
+    ``.db3``/``.mcap`` files, beside ``metadata.yaml``), ``"mcap"`` for a bare ``.mcap`` file.
+
+    Raises
+    ------
+    SourceError
+        ``path`` is none of these.
+    """
     if path.is_dir():
-        return [path]
+        return "rosbag2"
     if path.suffix == ".bag":
-        return [path]
+        return "rosbag1"
     if path.suffix in (".db3", ".mcap") and (path.parent / "metadata.yaml").is_file():
-        return [path.parent]
+        return "rosbag2"
+    if path.suffix == ".mcap":
+        return "mcap"
     raise SourceError(
         Issue(
             str(path),
             None,
-            "not a ROS bag: give a .bag file (ROS 1) or a bag folder with metadata.yaml (ROS 2)",
+            "not a ROS bag: give a .bag file (ROS 1), a bag folder with metadata.yaml (ROS 2) "
+            "or an .mcap file",
         )
     )
+
+
+def bag_paths(path: Path) -> list[Path]:
+    """What AnyReader opens for a ROS 1 or ROS 2 bag (see :func:`source_format`): the
+    ``.bag`` file, or the bag folder."""
+    if source_format(path) == "rosbag2" and not path.is_dir():
+        return [path.parent]
+    return [path]
 
 
 def _getter(path: str) -> Callable[[Any], Any]:
@@ -190,7 +208,7 @@ def _typestore(bag: RosbagSpec, ros1: bool) -> Any:
     return store
 
 
-def _topics_listing(reader: AnyReader) -> str:
+def _topics_listing(reader: AnyReader | McapFile) -> str:
     rows = [
         f"{name} ({info.msgtype}, {info.msgcount} messages)"
         for name, info in sorted(reader.topics.items())
@@ -199,7 +217,9 @@ def _topics_listing(reader: AnyReader) -> str:
     return ", ".join(rows[:_LISTED]) + more if rows else "none"
 
 
-def _check_topics(reader: AnyReader, plan: dict[str, _Topic], bag: RosbagSpec, source: str) -> None:
+def _check_topics(
+    reader: AnyReader | McapFile, plan: dict[str, _Topic], bag: RosbagSpec, source: str
+) -> None:
     from rosbags.typesys import TypesysError, get_types_from_msg
 
     issues = []
@@ -245,7 +265,7 @@ def _check_topics(reader: AnyReader, plan: dict[str, _Topic], bag: RosbagSpec, s
         raise SourceError(issues)
 
 
-def _read_topic(reader: AnyReader, entry: _Topic, stamp: str, source: str) -> list[str]:
+def _read_topic(reader: AnyReader | McapFile, entry: _Topic, stamp: str, source: str) -> list[str]:
     """Fill ``entry`` with the topic's times and field values; return warnings."""
     connections = [c for c in reader.connections if c.topic == entry.topic]
     place = Place(source, f"topic {entry.topic!r}", "message")
@@ -304,42 +324,45 @@ def _frd_to_flu(values: np.ndarray) -> np.ndarray:
     return values * np.array([1.0, -1.0, -1.0])
 
 
-def read_rosbag(path: Path, mapping: ImportMapping) -> SourceData:
-    """Read the mapped topics of a ROS 1 or ROS 2 bag into SI signals.
-
-    Raises
-    ------
-    SourceError
-        The bag cannot be opened; a mapped topic is absent (the bag's topics are listed) or
-        of another type; a field is missing or not a number; a custom type is not defined;
-        time stamps go back or repeat with other content; the IMU gives no orientation.
-    """
+def _read_plan(path: Path, plan: dict[str, _Topic], bag: RosbagSpec) -> tuple[str, list[str]]:
+    """Fill every planned topic from the bag or MCAP file; return its format and warnings."""
     from rosbags.highlevel import AnyReader, AnyReaderError
 
     source = str(path)
-    bag = mapping.rosbag
-    assert bag is not None
-    paths = bag_paths(path)
-    plan = _plan(bag, mapping)
-    ros1 = paths[0].suffix == ".bag"
+    fmt = source_format(path)
+    what = "MCAP file" if fmt == "mcap" else "bag"
     warnings: list[str] = []
     try:
-        with AnyReader(paths, default_typestore=_typestore(bag, ros1)) as reader:
+        reader: AnyReader | McapFile
+        if fmt == "mcap":
+            reader = McapFile(path, _typestore(bag, ros1=False))
+        else:
+            reader = AnyReader(bag_paths(path), default_typestore=_typestore(bag, fmt == "rosbag1"))
+        with reader:
+            if isinstance(reader, McapFile):
+                reader.check_decodable(plan)
             _check_topics(reader, plan, bag, source)
             for entry in plan.values():
                 warnings += _read_topic(reader, entry, bag.stamp, source)
     except AnyReaderError as exc:
-        raise SourceError(Issue(source, None, f"cannot read the bag: {exc}")) from exc
+        raise SourceError(Issue(source, None, f"cannot read the {what}: {exc}")) from exc
     except (OSError, KeyError, ValueError) as exc:
         if isinstance(exc, SourceError):
             raise
         raise SourceError(
-            Issue(source, None, f"cannot read the bag: {type(exc).__name__}: {exc}")
+            Issue(source, None, f"cannot read the {what}: {type(exc).__name__}: {exc}")
         ) from exc
+    return fmt, warnings
 
+
+def _makers(
+    plan: dict[str, _Topic], origin_ns: int, mapping: ImportMapping, source: str
+) -> tuple[dict[str, _Maker], dict[str, int], list[str]]:
+    """Check each topic's times; a signal maker per topic over its kept messages, the
+    messages dropped by reason, and the warnings."""
     errors: list[Issue] = []
+    warnings: list[str] = []
     dropped_rows: dict[str, int] = {}
-    origin_ns = min(int(e.ns.min()) for e in plan.values())
     makers: dict[str, _Maker] = {}
     for name, entry in plan.items():
         place = Place(source, f"topic {name!r}", "message")
@@ -353,58 +376,71 @@ def read_rosbag(path: Path, mapping: ImportMapping) -> SourceData:
         makers[name] = _Maker(entry, rows, t_all[rows], place, source, mapping.max_gap)
     if errors:
         raise SourceError(errors)
+    return makers, dropped_rows, warnings
 
+
+def _topic_signals(
+    name: str, entry: _Topic, make: _Maker, bag: RosbagSpec, mapping: ImportMapping
+) -> list[Signal]:
+    """The canonical signals one topic gives (IMU, pose, pressure, fins, mapped fields)."""
+    signals: list[Signal] = []
+    col = {p: entry.values[make.rows, i] for i, p in enumerate(entry.paths)}
+    if bag.imu is not None and name == bag.imu.topic:
+        signals += _imu_signals(bag, col, make)
+    if bag.pose is not None and name == bag.pose.topic:
+        prefix = POSE_TYPES[entry.msgtype]
+        x, y = col[f"{prefix}.position.x"], col[f"{prefix}.position.y"]
+        _, _, yaw = quaternion_to_euler(*(col[f"{prefix}.orientation.{a}"] for a in "xyzw"))
+        signals += [
+            make("pose_x", x, f"{prefix}.position.x"),
+            make("pose_y", y, f"{prefix}.position.y"),
+            make("pose_yaw", yaw, f"{prefix}.orientation (yaw)"),
+        ]
+    if bag.pressure is not None and name == bag.pressure.topic:
+        factor = unit_factor("Pa", bag.pressure.unit)
+        signals.append(make("pressure", col["fluid_pressure"] * factor, "fluid_pressure"))
+    if bag.fins is not None and name == bag.fins.topic:
+        angle = math.pi / 180.0 if bag.fins.unit == "deg" else 1.0
+        for column, path_ in bag.fins.columns().items():
+            scale = 1.0 if column.endswith("freq") else angle
+            hint = 'set unit = "deg" in [rosbag.fins]'
+            signals.append(make(column, col[path_] * scale, path_, hint))
+    for column, spec in mapping.columns.items():
+        if spec.topic == name and spec.field is not None:
+            values = si_values(column, spec, col[spec.field])
+            hint = f'set unit = "deg" in [columns.{column}]'
+            signals.append(make(column, values, spec.field, hint, spec.max_gap))
+    return signals
+
+
+def read_rosbag(path: Path, mapping: ImportMapping) -> SourceData:
+    """Read the mapped topics of a ROS 1 or ROS 2 bag, or a bare MCAP file, into SI signals.
+
+    Raises
+    ------
+    SourceError
+        The bag cannot be opened; a mapped topic is absent (the bag's topics are listed) or
+        of another type, or (MCAP) holds messages dadyn cannot decode; a field is missing or
+        not a number; a custom type is not defined; time stamps go back or repeat with other
+        content; the IMU gives no orientation.
+    """
+    source = str(path)
+    bag = mapping.rosbag
+    assert bag is not None
+    plan = _plan(bag, mapping)
+    fmt, warnings = _read_plan(path, plan, bag)
+    origin_ns = min(int(e.ns.min()) for e in plan.values())
+    makers, dropped_rows, time_warnings = _makers(plan, origin_ns, mapping, source)
+    warnings += time_warnings
     signals: list[Signal] = []
     for name, entry in plan.items():
-        make = makers[name]
-        col = {p: entry.values[make.rows, i] for i, p in enumerate(entry.paths)}
-        if bag.imu is not None and name == bag.imu.topic:
-            signals += _imu_signals(bag, col, make)
-        if bag.pose is not None and name == bag.pose.topic:
-            prefix = POSE_TYPES[entry.msgtype]
-            x, y = col[f"{prefix}.position.x"], col[f"{prefix}.position.y"]
-            _, _, yaw = quaternion_to_euler(*(col[f"{prefix}.orientation.{a}"] for a in "xyzw"))
-            signals += [
-                make("pose_x", x, f"{prefix}.position.x"),
-                make("pose_y", y, f"{prefix}.position.y"),
-                make("pose_yaw", yaw, f"{prefix}.orientation (yaw)"),
-            ]
-        if bag.pressure is not None and name == bag.pressure.topic:
-            factor = unit_factor("Pa", bag.pressure.unit)
-            signals.append(make("pressure", col["fluid_pressure"] * factor, "fluid_pressure"))
-        if bag.fins is not None and name == bag.fins.topic:
-            angle = math.pi / 180.0 if bag.fins.unit == "deg" else 1.0
-            for column, path_ in bag.fins.columns().items():
-                scale = 1.0 if column.endswith("freq") else angle
-                hint = 'set unit = "deg" in [rosbag.fins]'
-                signals.append(make(column, col[path_] * scale, path_, hint))
-        for column, spec in mapping.columns.items():
-            if spec.topic == name and spec.field is not None:
-                values = si_values(column, spec, col[spec.field])
-                hint = f'set unit = "deg" in [columns.{column}]'
-                signals.append(make(column, values, spec.field, hint, spec.max_gap))
-    for column, spec in mapping.columns.items():
-        if spec.value is not None:
-            place = Place(source, f"columns.{column}")
-            signals.append(
-                Signal(
-                    column,
-                    "constant",
-                    np.zeros(1),
-                    np.full(1, spec.value),
-                    spec.describe(),
-                    place,
-                    place,
-                    np.zeros(1, np.int64),
-                    0,
-                    constant=spec.value,
-                )
-            )
+        signals += _topic_signals(name, entry, makers[name], bag, mapping)
+    signals += constant_signals(mapping, source, np.zeros(1), np.zeros(1, np.int64), 0)
     first = min(float(m.time[0]) for m in makers.values() if m.time.size)
     last = max(float(m.time[-1]) for m in makers.values() if m.time.size)
     return SourceData(
         path=path,
-        format="rosbag1" if ros1 else "rosbag2",
+        format=fmt,
         signals=signals,
         rows_in=sum(e.values.shape[0] for e in plan.values()),
         duration_in=last - first,

@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -12,7 +13,10 @@ from dadyn.data.schema import ColumnRole, column_role
 from dadyn.importers.checks import Place
 from dadyn.importers.report import ColumnKind
 
-__all__ = ["Signal", "SourceData", "kind_of", "sha256_of"]
+if TYPE_CHECKING:
+    from dadyn.importers.mapping import ImportMapping
+
+__all__ = ["Signal", "SourceData", "constant_signals", "kind_of", "sha256_of"]
 
 
 @dataclass
@@ -62,6 +66,40 @@ class Signal:
     max_gap: float = 0.25
     unit_hint: str = ""
     constant: float | None = None
+
+
+def constant_signals(
+    mapping: ImportMapping,
+    source: str,
+    time: np.ndarray,
+    rows: np.ndarray,
+    samples_in: int,
+    timebase: Place | None = None,
+) -> list[Signal]:
+    """The mapping's constant columns (``[columns.X] value = ...``) over ``time``.
+
+    ``timebase`` is where the reader's time stamps are (default: the mapping key itself).
+    """
+    out = []
+    for name, spec in mapping.columns.items():
+        if spec.value is None:
+            continue
+        place = Place(source, f"columns.{name}")
+        out.append(
+            Signal(
+                name,
+                "constant",
+                time,
+                np.full(time.size, spec.value),
+                spec.describe(),
+                place,
+                timebase or place,
+                rows,
+                samples_in,
+                constant=spec.value,
+            )
+        )
+    return out
 
 
 @dataclass

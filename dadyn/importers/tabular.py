@@ -18,7 +18,7 @@ import pyarrow.parquet as pq
 from dadyn.importers.checks import Place, check_times
 from dadyn.importers.errors import Issue, SourceError
 from dadyn.importers.mapping import ColumnSpec, ImportMapping
-from dadyn.importers.signals import Signal, SourceData, kind_of
+from dadyn.importers.signals import Signal, SourceData, constant_signals, kind_of
 from dadyn.importers.units import depth_to_pressure, dimension_of, unit_factor
 
 __all__ = ["TableFormat", "read_tabular", "si_values"]
@@ -148,6 +148,49 @@ def _numeric(frame: pd.DataFrame, column: str, place: Place) -> tuple[np.ndarray
     return values, None
 
 
+def _needed(mapping: ImportMapping) -> dict[str, str]:
+    """The file columns to read → the mapping key that names each."""
+    needed = {mapping.time.column: "[time] column"}
+    for name, spec in mapping.columns.items():
+        if spec.source is not None:
+            needed.setdefault(spec.source, f"columns.{name}")
+    return needed
+
+
+def _usable_rows(
+    path: Path, fmt: TableFormat, frame: pd.DataFrame, n_fields: int
+) -> tuple[int, dict[str, int], list[str]]:
+    """How many rows to use (a CSV's incomplete last line is not), the rows dropped, and the
+    warnings."""
+    if len(frame) == 0:
+        raise SourceError(Issue(str(path), None, "the file has no data rows"))
+    cut = _truncated_csv_tail(path, n_fields) if fmt == "csv" else None
+    if cut is None:
+        return len(frame), {}, []
+    fields, line = cut
+    warning = (
+        f"line {line}: the last line is incomplete ({fields} of {n_fields} fields; "
+        "the file looks truncated): dropped"
+    )
+    return len(frame) - 1, {"truncated": 1}, [warning]
+
+
+def _numeric_columns(
+    frame: pd.DataFrame, needed: dict[str, str], source: str, line0: int | None
+) -> dict[str, np.ndarray]:
+    raw: dict[str, np.ndarray] = {}
+    issues = []
+    for column in needed:
+        place = Place(source, f"column {column!r}", "row", line0)
+        values, issue = _numeric(frame, column, place)
+        raw[column] = values
+        if issue is not None:
+            issues.append(issue)
+    if issues:
+        raise SourceError(issues)
+    return raw
+
+
 def read_tabular(path: Path, fmt: TableFormat, mapping: ImportMapping) -> SourceData:
     """Read the mapped columns of a CSV or Parquet log into SI signals.
 
@@ -164,39 +207,13 @@ def read_tabular(path: Path, fmt: TableFormat, mapping: ImportMapping) -> Source
     line0 = _CSV_LINE0 if fmt == "csv" else None
     header = _header(path, fmt)
     time_col = mapping.time.column
-    needed = {time_col: "[time] column"}
-    for name, spec in mapping.columns.items():
-        if spec.source is not None:
-            needed.setdefault(spec.source, f"columns.{name}")
+    needed = _needed(mapping)
     issues = _missing_columns(path, header, needed)
     if issues:
         raise SourceError(issues)
     frame = _read(path, fmt, list(needed))
-    warnings: list[str] = []
-    dropped_rows: dict[str, int] = {}
-    if len(frame) == 0:
-        raise SourceError(Issue(source, None, "the file has no data rows"))
-    n_use = len(frame)
-    if fmt == "csv":
-        cut = _truncated_csv_tail(path, len(header))
-        if cut is not None:
-            fields, line = cut
-            n_use -= 1
-            dropped_rows["truncated"] = 1
-            warnings.append(
-                f"line {line}: the last line is incomplete ({fields} of {len(header)} fields; "
-                "the file looks truncated): dropped"
-            )
-
-    raw: dict[str, np.ndarray] = {}
-    for column in needed:
-        place = Place(source, f"column {column!r}", "row", line0)
-        values, issue = _numeric(frame.iloc[:n_use], column, place)
-        raw[column] = values
-        if issue is not None:
-            issues.append(issue)
-    if issues:
-        raise SourceError(issues)
+    n_use, dropped_rows, warnings = _usable_rows(path, fmt, frame, len(header))
+    raw = _numeric_columns(frame.iloc[:n_use], needed, source, line0)
 
     time_place = Place(source, f"column {time_col!r}", "row", line0)
     time = raw[time_col] * unit_factor("s", mapping.time.unit)
@@ -211,30 +228,11 @@ def read_tabular(path: Path, fmt: TableFormat, mapping: ImportMapping) -> Source
         raise SourceError(time_place.issue("fewer than 2 rows with a time stamp"))
     origin = float(time[kept[0]])
     t = time[kept] - origin
-    n_dropped = len(frame) - kept.size
 
     signals = []
     for name, spec in mapping.columns.items():
-        key = f"columns.{name}"
-        if spec.value is not None:
-            place = Place(source, key)
-            signals.append(
-                Signal(
-                    name,
-                    "constant",
-                    t,
-                    np.full(t.size, spec.value),
-                    spec.describe(),
-                    place,
-                    time_place,
-                    kept,
-                    len(frame),
-                    constant=spec.value,
-                )
-            )
+        if spec.source is None:
             continue
-        assert spec.source is not None
-        place = Place(source, f"column {spec.source!r}", "row", line0)
         signals.append(
             Signal(
                 name=name,
@@ -242,15 +240,16 @@ def read_tabular(path: Path, fmt: TableFormat, mapping: ImportMapping) -> Source
                 time=t,
                 values=si_values(name, spec, raw[spec.source][kept]),
                 source=spec.describe(),
-                place=place,
+                place=Place(source, f"column {spec.source!r}", "row", line0),
                 timebase=time_place,
                 rows=kept,
                 samples_in=len(frame),
-                dropped_in=n_dropped,
+                dropped_in=len(frame) - kept.size,
                 max_gap=spec.max_gap or mapping.max_gap,
-                unit_hint=f'set unit = "deg" in [{key}]',
+                unit_hint=f'set unit = "deg" in [columns.{name}]',
             )
         )
+    signals += constant_signals(mapping, source, t, kept, len(frame), time_place)
     return SourceData(
         path=path,
         format=fmt,

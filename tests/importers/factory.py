@@ -8,8 +8,10 @@ specific force (gravity included) and an orientation quaternion.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -180,8 +182,12 @@ class BagSpec:
     orientation: bool = True
 
 
-def write_bag(path: Path, ros: int = 2, spec: BagSpec = BagSpec()) -> Path:
-    """Write a ROS 1 (``.bag``) or ROS 2 bag with rosbags' own writer and type stores."""
+Message = tuple[int, str, object, str]
+"""(header stamp [ns], topic, message, message type)."""
+
+
+def bag_messages(ros: int = 2, spec: BagSpec = BagSpec()) -> tuple[Any, list[Message]]:
+    """The truth as ROS messages, in time order, with the type store that defines them."""
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
     store = get_typestore(Stores.ROS1_NOETIC if ros == 1 else Stores.ROS2_HUMBLE)
@@ -194,7 +200,6 @@ def write_bag(path: Path, ros: int = 2, spec: BagSpec = BagSpec()) -> Path:
     Fluid = T["sensor_msgs/msg/FluidPressure"]
     Multi, Layout = T["std_msgs/msg/Float64MultiArray"], T["std_msgs/msg/MultiArrayLayout"]
     Fins = T[FIN_TYPE]
-    serialize = store.serialize_ros1 if ros == 1 else store.serialize_cdr
 
     def header(ns: int) -> object:
         stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
@@ -205,7 +210,7 @@ def write_bag(path: Path, ros: int = 2, spec: BagSpec = BagSpec()) -> Path:
     def times(rate: float) -> np.ndarray:
         return np.arange(int(spec.seconds * rate)) / rate
 
-    messages: list[tuple[int, str, object, str]] = []
+    messages: list[Message] = []
     cov = np.zeros(9)
     t = times(spec.imu_rate)
     sign = np.array([1.0, -1.0, -1.0]) if spec.frd else np.ones(3)
@@ -252,15 +257,26 @@ def write_bag(path: Path, ros: int = 2, spec: BagSpec = BagSpec()) -> Path:
             )
             messages.append((ns, "/fins/cmd", msg, Multi.__msgtype__))
     messages.sort(key=lambda m: m[0])
+    return store, messages
 
+
+def write_bag(
+    path: Path, ros: int = 2, spec: BagSpec = BagSpec(), *, storage: str = "sqlite3"
+) -> Path:
+    """Write a ROS 1 (``.bag``) or ROS 2 bag (``sqlite3`` or ``mcap`` storage) with rosbags'
+    own writers and type stores; messages are received 1 ms after their header stamp."""
+    store, messages = bag_messages(ros, spec)
+    serialize = store.serialize_ros1 if ros == 1 else store.serialize_cdr
     if ros == 1:
         from rosbags.rosbag1 import Writer as Writer1
 
         writer: object = Writer1(path)
     else:
+        from rosbags.rosbag2 import StoragePlugin
         from rosbags.rosbag2 import Writer as Writer2
 
-        writer = Writer2(path, version=9)
+        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+        writer = Writer2(path, version=9, storage_plugin=plugin)
     with writer as w:  # type: ignore[attr-defined]
         conns = {}
         for _, topic, _, msgtype in messages:
@@ -268,6 +284,35 @@ def write_bag(path: Path, ros: int = 2, spec: BagSpec = BagSpec()) -> Path:
                 conns[topic] = w.add_connection(topic, msgtype, typestore=store)
         for ns, topic, msg, msgtype in messages:
             w.write(conns[topic], ns + 1_000_000, bytes(serialize(msg, msgtype)))
+    return path
+
+
+def _plain(obj: Any) -> Any:
+    """A rosbags message as the dicts and lists ``mcap_ros2`` encodes."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, list):
+        return [_plain(x) for x in obj]
+    return obj
+
+
+def write_mcap(path: Path, spec: BagSpec = BagSpec()) -> Path:
+    """Write the ROS 2 messages of :func:`write_bag` as a bare MCAP file (no metadata.yaml),
+    with ``mcap_ros2``'s writer, as Foxglove or a non-ROS logger does."""
+    from mcap_ros2.writer import Writer
+
+    store, messages = bag_messages(2, spec)
+    with path.open("wb") as handle:
+        writer = Writer(handle)
+        schemas = {}
+        for ns, topic, msg, msgtype in messages:
+            if msgtype not in schemas:
+                text = store.generate_msgdef(msgtype, ros_version=2)[0]
+                schemas[msgtype] = writer.register_msgdef(msgtype, text)
+            writer.write_message(topic, schemas[msgtype], _plain(msg), log_time=ns + 1_000_000)
+        writer.finish()
     return path
 
 

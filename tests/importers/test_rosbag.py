@@ -189,6 +189,6 @@ def test_not_a_bag(tmp_path: Path) -> None:
     with pytest.raises(SourceError) as info:
         import_log("rosbag", tmp_path / "x.txt", tmp_path / "m.toml", tmp_path / "out")
     assert str(info.value) == (
-        f"{tmp_path / 'x.txt'}: not a ROS bag: give a .bag file (ROS 1) or a bag folder with "
-        "metadata.yaml (ROS 2)"
+        f"{tmp_path / 'x.txt'}: not a ROS bag: give a .bag file (ROS 1), a bag folder with "
+        "metadata.yaml (ROS 2) or an .mcap file"
     )
