@@ -12,6 +12,7 @@ from typing import Annotated
 import typer
 from rich.console import Console
 from rich.markup import escape
+from rich.measure import Measurement
 from rich.table import Table
 
 from dadyn.importers.pipeline import FORMATS, InputFormat
@@ -24,6 +25,7 @@ import_app = typer.Typer(
 console = Console()
 
 _COMPACT_COUNTS = ("in", "missing", "filled", "NaN out")
+_UNLIMITED = 10_000
 
 
 class SplitChoice(StrEnum):
@@ -95,7 +97,8 @@ def report_lines(report: ImportReport, width: int) -> list[str]:
 def print_report(report: ImportReport, out: Console) -> None:
     """The full table where it fits the console's width, else the compact lines."""
     table = report_table(report)
-    if out.measure(table).maximum <= out.width:
+    natural = Measurement.get(out, out.options.update_width(_UNLIMITED), table).maximum
+    if natural <= out.width:
         out.print(table)
         return
     for line in report_lines(report, out.width):

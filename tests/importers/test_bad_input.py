@@ -3,6 +3,7 @@ file and the place."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import pandas as pd
 import pytest
 
 from dadyn.importers import ImportResult, SourceError, import_log
+from dadyn.registry import PluginLoadError, registry
 from tests.importers.factory import LAB_MAPPING, lab_log
 
 
@@ -100,24 +102,52 @@ def test_a_nan_burst_longer_than_max_gap(lab: Path) -> None:
     assert (gyro.missing_in, gyro.filled) == (150, 75)
 
 
-def test_a_time_gap_is_reported_once(lab: Path) -> None:
-    path = _write(lab, "gap", lab_log().drop(index=range(300, 450)))
-    assert _fails(path, lab / "map.toml") == (
-        f"{path}: column 't_ms': time jumps from 2.990 to 4.500 s between row 299 (line 301) "
-        "and row 300 (line 302): a gap of 1.51 s, longer than max_gap = 0.25 s; raise max_gap "
-        "to bridge it, or cut the log there"
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (
+            lambda frame: frame.drop(index=range(300, 450)),
+            "column 't_ms': time jumps from 2.990 to 4.500 s between row 299 (line 301) and "
+            "row 300 (line 302): a gap of 1.51 s, longer than max_gap = 0.25 s; raise max_gap "
+            "to bridge it, or cut the log there",
+        ),
+        (
+            lambda frame: frame.assign(gy=0.0),
+            "column 'gy': gyro_y is stuck at 0: all 2000 samples have this one value (a dead "
+            "sensor?); if the robot has no such sensor, map a constant ([columns.gyro_y] "
+            "value = ...)",
+        ),
+    ],
+    ids=["a time gap is reported once", "a dead sensor"],
+)
+def test_one_line_refusals(
+    lab: Path, edit: Callable[[pd.DataFrame], pd.DataFrame], message: str
+) -> None:
+    path = _write(lab, "bad", edit(lab_log()))
+    assert _fails(path, lab / "map.toml") == f"{path}: {message}"
+
+
+def test_an_unknown_format_lists_the_known_ones(lab: Path) -> None:
+    assert _fails(lab / "lab.csv", lab / "map.toml", "xlsx") == (
+        f"{lab / 'lab.csv'}: unknown input format 'xlsx'; the known ones: csv, mcap, parquet, "
+        "rosbag"
     )
 
 
-def test_a_dead_sensor_is_refused(lab: Path) -> None:
-    frame = lab_log()
-    frame["gy"] = 0.0
-    path = _write(lab, "dead", frame)
-    assert _fails(path, lab / "map.toml") == (
-        f"{path}: column 'gy': gyro_y is stuck at 0: all 2000 samples have this one value (a "
-        "dead sensor?); if the robot has no such sensor, map a constant ([columns.gyro_y] "
-        "value = ...)"
-    )
+def test_a_robot_plugin_that_fails_to_load_says_so(
+    lab: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    robots = registry("robots")
+    broken = PluginLoadError("robot plugin 'ucat' (dadyn_ucat:UCat) failed to import: boom")
+
+    def load(name: str) -> type:
+        raise broken
+
+    monkeypatch.setattr(robots, "load", load)
+    with pytest.raises(PluginLoadError) as info:
+        import_log("csv", lab / "lab.csv", lab / "map.toml", lab / "out", robot="ucat")
+    assert info.value is broken
+    assert not (lab / "out").exists()
 
 
 def test_a_sensor_stuck_for_a_while_is_a_warning(lab: Path) -> None:

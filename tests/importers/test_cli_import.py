@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import json
+from io import StringIO
 from pathlib import Path
 
 import numpy as np
+from rich.console import Console
 from typer.testing import CliRunner
 
 from dadyn.cli import app
+from dadyn.cli_import import print_report
+from dadyn.importers import ImportReport, import_log
 from tests.importers.factory import BAG_MAPPING, BagSpec, lab_log, write_bag
 
 runner = CliRunner()
@@ -90,3 +94,56 @@ def test_import_rosbag(tmp_path: Path) -> None:
         "rosbag2",
     )
     assert np.isfinite(meta["provenance"]["time_origin"])
+
+
+def _printed(report: ImportReport, width: int) -> list[str]:
+    out = StringIO()
+    print_report(report, Console(width=width, file=out))
+    return out.getvalue().splitlines()
+
+
+def test_the_report_is_compact_on_80_columns_and_full_on_200(lab: Path) -> None:
+    report = import_log("csv", lab / "lab.csv", lab / "map.toml", lab / "out").report
+    narrow = _printed(report, 80)
+    assert max(len(line) for line in narrow) <= 80
+    assert narrow[:2] == [
+        "lab: 2000 rows in, 1000 rows out at 50 Hz",
+        "column       kind          in missing  filled NaN out  source",
+    ]
+    rows = {line.split()[0]: line.split() for line in narrow[2:]}
+    assert rows.keys() == {c.column for c in report.columns}
+    assert rows["pose_x"] == ["pose_x", "frames", "2000", "1333", "0", "333", "cam_x"]
+    wide = _printed(report, 200)
+    assert any("interpolated" in line for line in wide)
+    cells = next(ln for ln in wide if "pose_x" in ln and "cam_x" in ln)
+    assert [c.strip() for c in cells.split("│")[1:-1]][:4] == ["pose_x", "cam_x", "frames", "33.33"]
+    assert max(len(line) for line in wide) < 200
+
+
+def test_long_sources_are_cut_to_the_width(lab: Path) -> None:
+    report = import_log("csv", lab / "lab.csv", lab / "map.toml", lab / "out").report
+    lines = _printed(report, 60)
+    assert max(len(line) for line in lines) <= 60
+    roll = next(line for line in lines if line.startswith("roll "))
+    assert roll.endswith("…") and "roll_deg [deg]".startswith(roll.split()[-1][:-1])
+
+
+def test_a_pipe_gets_the_compact_report(lab: Path) -> None:
+    args = ["import", "csv", str(lab / "lab.csv"), "--mapping", str(lab / "map.toml")]
+    res = runner.invoke(app, [*args, "--out", str(lab / "out")], env={"COLUMNS": "80"})
+    assert res.exit_code == 0, res.output
+    report = [line for line in res.stdout.splitlines() if not line.startswith("wrote ")]
+    assert len(report) == 27 and max(len(line) for line in report) <= 80
+    assert "column       kind          in missing  filled NaN out  source" in res.stdout
+    assert "│" not in res.stdout
+
+
+def test_every_format_has_a_command() -> None:
+    from dadyn.importers import FORMATS
+
+    res = runner.invoke(app, ["import", "--help"], env=ENV)
+    listed = [ln.split()[1] for ln in res.stdout.splitlines() if ln.startswith("│ ")]
+    assert listed[-len(FORMATS) :] == list(FORMATS)
+    for name, fmt in FORMATS.items():
+        usage = runner.invoke(app, ["import", name, "--help"], env=ENV)
+        assert usage.exit_code == 0 and f"{{{fmt.argument}}}" in usage.stdout

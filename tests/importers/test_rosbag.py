@@ -32,6 +32,14 @@ def bags(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
+def _refusal(bag: Path, mapping: str, out: Path) -> str:
+    """The message of the SourceError importing ``bag`` with the mapping text ``mapping``."""
+    (out / "m.toml").write_text(mapping)
+    with pytest.raises(SourceError) as info:
+        import_log("rosbag", bag, out / "m.toml", out / "refused")
+    return str(info.value)
+
+
 def _truth_time(result) -> np.ndarray:
     """The truth's time (header stamps from the bag's t0) of each row."""
     first = result.recording.meta.provenance["time_origin_ns"] - 1_700_000_000 * 10**9
@@ -102,20 +110,15 @@ def test_a_custom_type_missing_from_the_bag_comes_from_the_mapping(
     result = import_log("rosbag", bag, bags / "custom.toml", tmp_path / "out")
     assert result.recording.table["fin1_amp"].notna().all()
     without = custom_bag_mapping().split("[rosbag.types]")[0]
-    (tmp_path / "m.toml").write_text(without)
-    with pytest.raises(SourceError) as info:
-        import_log("rosbag", bag, tmp_path / "m.toml", tmp_path / "out2")
-    assert str(info.value) == (
+    assert _refusal(bag, without, tmp_path) == (
         f"{bag}: topic '/fins/cmd': the bag does not define its type {FIN_TYPE}; give its .msg "
         f'definition in [rosbag.types] ("{FIN_TYPE}" = """...""")'
     )
 
 
 def test_a_bag_without_the_mapped_topic_lists_its_topics(bags: Path, tmp_path: Path) -> None:
-    (tmp_path / "m.toml").write_text(BAG_MAPPING.replace('topic = "/imu/data"', 'topic = "/imu"'))
-    with pytest.raises(SourceError) as info:
-        import_log("rosbag", bags / "r2", tmp_path / "m.toml", tmp_path)
-    assert str(info.value) == (
+    text = BAG_MAPPING.replace('topic = "/imu/data"', 'topic = "/imu"')
+    assert _refusal(bags / "r2", text, tmp_path) == (
         f"{bags / 'r2'}: topic '/imu': not in the bag (mapped by rosbag.imu); did you mean "
         "'/imu/data'? The bag's topics: /camera/pose (geometry_msgs/msg/PoseStamped, 500 "
         "messages), /fins/cmd (std_msgs/msg/Float64MultiArray, 200 messages), /imu/data "
@@ -128,10 +131,7 @@ def test_a_topic_of_another_type(bags: Path, tmp_path: Path) -> None:
     text = BAG_MAPPING.replace(
         '[rosbag.pressure]\ntopic = "/pressure"', '[rosbag.pressure]\ntopic = "/camera/pose"'
     )
-    (tmp_path / "m.toml").write_text(text)
-    with pytest.raises(SourceError) as info:
-        import_log("rosbag", bags / "r1.bag", tmp_path / "m.toml", tmp_path)
-    assert str(info.value) == (
+    assert _refusal(bags / "r1.bag", text, tmp_path) == (
         f"{bags / 'r1.bag'}: topic '/camera/pose': is geometry_msgs/msg/PoseStamped, "
         "rosbag.pressure expects sensor_msgs/msg/FluidPressure"
     )
@@ -139,10 +139,7 @@ def test_a_topic_of_another_type(bags: Path, tmp_path: Path) -> None:
 
 def test_a_missing_field_lists_the_message_fields(bags: Path, tmp_path: Path) -> None:
     text = custom_bag_mapping().replace('fin_freq = "frequency"', 'fin_freq = "freq"')
-    (tmp_path / "m.toml").write_text(text)
-    with pytest.raises(SourceError) as info:
-        import_log("rosbag", bags / "custom", tmp_path / "m.toml", tmp_path)
-    assert str(info.value) == (
+    assert _refusal(bags / "custom", text, tmp_path) == (
         f"{bags / 'custom'}: topic '/fins/cmd', message 0: ({FIN_TYPE}) has no field 'freq'; "
         "its fields: amplitude, offset, frequency"
     )
@@ -162,10 +159,7 @@ def test_an_frd_imu(tmp_path: Path) -> None:
 
 def test_an_imu_without_orientation(tmp_path: Path) -> None:
     bag = write_bag(tmp_path / "noq", 2, BagSpec(orientation=False, seconds=3.0))
-    (tmp_path / "m.toml").write_text(BAG_MAPPING)
-    with pytest.raises(SourceError) as info:
-        import_log("rosbag", bag, tmp_path / "m.toml", tmp_path / "out")
-    assert str(info.value) == (
+    assert _refusal(bag, BAG_MAPPING, tmp_path) == (
         f"{bag}: topic '/imu/data': orientation is all zeros (the IMU gives no attitude); set "
         "orientation = false in [rosbag.imu] and map roll, pitch and yaw from another topic"
     )
@@ -185,10 +179,7 @@ def test_bag_receive_times(bags: Path, tmp_path: Path) -> None:
 
 def test_not_a_bag(tmp_path: Path) -> None:
     (tmp_path / "x.txt").write_text("")
-    (tmp_path / "m.toml").write_text(BAG_MAPPING)
-    with pytest.raises(SourceError) as info:
-        import_log("rosbag", tmp_path / "x.txt", tmp_path / "m.toml", tmp_path / "out")
-    assert str(info.value) == (
+    assert _refusal(tmp_path / "x.txt", BAG_MAPPING, tmp_path) == (
         f"{tmp_path / 'x.txt'}: not a ROS bag: give a .bag file (ROS 1), a bag folder with "
         "metadata.yaml (ROS 2) or an .mcap file"
     )
