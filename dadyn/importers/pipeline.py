@@ -661,6 +661,36 @@ def _provenance(
     return provenance
 
 
+def _report(
+    source: Path,
+    sha: str,
+    mapping: Path,
+    target: Path,
+    meta: RecordingMeta,
+    data: SourceData,
+    made: Assembled,
+) -> ImportReport:
+    table = made.table
+    return ImportReport(
+        source=str(source),
+        source_format=data.format,  # type: ignore[arg-type]
+        source_sha256=sha,
+        mapping=str(mapping),
+        recording=str(target),
+        recording_id=meta.recording_id,
+        robot=meta.robot,
+        split=meta.split,
+        sample_rate=meta.sample_rate,
+        rows_in=data.rows_in,
+        rows_out=len(table),
+        duration_in=data.duration_in,
+        duration_out=float(table["time"].iloc[-1]),
+        dropped_rows=data.dropped_rows,
+        columns=made.columns,
+        warnings=made.warnings,
+    )
+
+
 def import_log(
     kind: InputKind,
     source: Path | str,
@@ -719,10 +749,9 @@ def import_log(
 
     data = fmt.read(source, spec)
     made = assemble(data, spec, _acceleration(spec, fmt.mapping_kind))
-    table, warnings = made.table, made.warnings
     split = split or spec.split
     if split is None:
-        warnings.append("no split hint: pass --split train|val|test (dadyn run needs one)")
+        made.warnings.append("no split hint: pass --split train|val|test (dadyn run needs one)")
     sha = sha256_of(source)
     meta = RecordingMeta(
         robot=name,
@@ -731,25 +760,8 @@ def import_log(
         split=split,
         provenance=_provenance(kind, source, sha, mapping_path, data, made.start),
     )
-    recording = Recording(meta=meta, table=table)
+    recording = Recording(meta=meta, table=made.table)
     write_recording(recording, target, force=force)
-    report = ImportReport(
-        source=str(source),
-        source_format=data.format,  # type: ignore[arg-type]
-        source_sha256=sha,
-        mapping=str(mapping_path),
-        recording=str(target),
-        recording_id=rid,
-        robot=name,
-        split=split,
-        sample_rate=spec.sample_rate,
-        rows_in=data.rows_in,
-        rows_out=len(table),
-        duration_in=data.duration_in,
-        duration_out=float(table["time"].iloc[-1]),
-        dropped_rows=data.dropped_rows,
-        columns=made.columns,
-        warnings=warnings,
-    )
+    report = _report(source, sha, mapping_path, target, meta, data, made)
     atomic_write_text(report_file, report.model_dump_json(indent=2) + "\n", force=force)
     return ImportResult(recording, target, report, report_file)

@@ -125,12 +125,8 @@ def linear(
     values, counts, gaps
         The output values, the counts, and the gaps longer than ``max_gap``.
     """
-    valid = np.isfinite(values)
-    pos = np.flatnonzero(valid)
-    counts = Counts()
-    out = np.full(grid.size, np.nan)
+    _, pos, counts, out = _empty_output(values, grid)
     if pos.size == 0:
-        counts.nan = grid.size
         return out, counts, []
     tv, vv = time[pos], values[pos]
     dt = np.diff(tv)
@@ -164,18 +160,25 @@ def linear(
     return out, counts, gaps
 
 
+def _empty_output(
+    values: np.ndarray, grid: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, Counts, np.ndarray]:
+    """The finite mask and positions of ``values``, the counts, and an all-NaN output (with
+    its counts final when no value is finite)."""
+    valid = np.isfinite(values)
+    pos = np.flatnonzero(valid)
+    counts = Counts(nan=grid.size if pos.size == 0 else 0)
+    return valid, pos, counts, np.full(grid.size, np.nan)
+
+
 def hold(time: np.ndarray, values: np.ndarray, grid: np.ndarray) -> tuple[np.ndarray, Counts]:
     """Zero-order hold: each row takes the latest finite sample at or before its time.
 
     A row whose latest source row is NaN holds the last finite command and is counted as
     filled; rows before the first command are NaN.
     """
-    valid = np.isfinite(values)
-    pos = np.flatnonzero(valid)
-    counts = Counts()
-    out = np.full(grid.size, np.nan)
+    valid, pos, counts, out = _empty_output(values, grid)
     if pos.size == 0:
-        counts.nan = grid.size
         return out, counts
     tol = _tolerance(grid)
     tv = time[pos]

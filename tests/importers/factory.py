@@ -166,20 +166,25 @@ def specific_force(t: np.ndarray) -> np.ndarray:
     )
 
 
+RATES = {"imu": 100.0, "pose": 25.0, "pressure": 20.0, "fins": 10.0}
+"""Message rate [Hz] of each topic of :func:`write_bag`."""
+
+
 @dataclass(frozen=True)
 class BagSpec:
-    """What :func:`write_bag` writes."""
+    """What :func:`write_bag` and :func:`write_mcap` write."""
 
     seconds: float = 20.0
-    imu_rate: float = 100.0
-    pose_rate: float = 25.0
-    pressure_rate: float = 20.0
-    fin_rate: float = 10.0
+    """Length of the log [s]; the topics' rates are :data:`RATES`."""
     custom_fins: bool = False
+    """Fin commands as ``lab_msgs/msg/FinCommand`` rather than ``Float64MultiArray``."""
     imu_topic: str = "/imu/data"
     t0: int = 1_700_000_000
+    """Header stamp [s since the epoch] of the first message."""
     frd: bool = False
+    """An IMU in the forward-right-down frame."""
     orientation: bool = True
+    """False: the IMU sends all-zero quaternions."""
 
 
 Message = tuple[int, str, object, str]
@@ -212,7 +217,7 @@ def bag_messages(ros: int = 2, spec: BagSpec = BagSpec()) -> tuple[Any, list[Mes
 
     messages: list[Message] = []
     cov = np.zeros(9)
-    t = times(spec.imu_rate)
+    t = times(RATES["imu"])
     sign = np.array([1.0, -1.0, -1.0]) if spec.frd else np.ones(3)
     quat = _quaternion(TRUTH.roll(t), sign[1] * TRUTH.pitch(t), sign[2] * TRUTH.yaw(t))
     if not spec.orientation:
@@ -230,7 +235,7 @@ def bag_messages(ros: int = 2, spec: BagSpec = BagSpec()) -> tuple[Any, list[Mes
             linear_acceleration_covariance=cov,
         )
         messages.append((ns, spec.imu_topic, msg, Imu.__msgtype__))
-    t = times(spec.pose_rate)
+    t = times(RATES["pose"])
     pose = TRUTH.pose(t)
     pq = _quaternion(np.zeros(t.size), np.zeros(t.size), pose[:, 2])
     for k, tk in enumerate(t):
@@ -240,11 +245,11 @@ def bag_messages(ros: int = 2, spec: BagSpec = BagSpec()) -> tuple[Any, list[Mes
             pose=Pose(position=Point(pose[k, 0], pose[k, 1], 0.0), orientation=Quat(*pq[k])),
         )
         messages.append((ns, "/camera/pose", msg, PoseStamped.__msgtype__))
-    t = times(spec.pressure_rate)
+    t = times(RATES["pressure"])
     for tk, p in zip(t, pressure(t), strict=True):
         ns = spec.t0 * 1_000_000_000 + round(tk * 1e9)
         messages.append((ns, "/pressure", Fluid(header(ns), float(p), 0.0), Fluid.__msgtype__))
-    t = times(spec.fin_rate)
+    t = times(RATES["fins"])
     fins = TRUTH.fins(t)
     for tk, row in zip(t, fins, strict=True):
         ns = spec.t0 * 1_000_000_000 + round(tk * 1e9)
