@@ -114,10 +114,11 @@ class McapFile:
 
     def check_decodable(self, topics: Iterable[str]) -> None:
         """Refuse the mapped topics whose messages dadyn cannot decode, one line each."""
+        mapped = set(topics)
         issues = [
             Issue(str(self.path), f"topic {c.topic!r}", c.problem)
             for c in self.connections
-            if c.topic in set(topics) and c.problem is not None
+            if c.topic in mapped and c.problem is not None
         ]
         if issues:
             raise SourceError(issues)

@@ -1,4 +1,5 @@
-"""ROS 1 and ROS 2 bags, read through rosbags' :class:`~rosbags.highlevel.AnyReader`.
+"""ROS 1 and ROS 2 bags, read through rosbags' :class:`~rosbags.highlevel.AnyReader`, and bare
+MCAP files, read through :class:`~dadyn.importers.mcap_file.McapFile` the same way.
 
 Topics and what they give (``[rosbag]`` in the mapping):
 
