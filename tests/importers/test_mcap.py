@@ -86,3 +86,41 @@ def test_a_file_that_is_not_mcap(logs: Path, tmp_path: Path) -> None:
         import_log("mcap", path, logs / "map.toml", tmp_path / "out")
     assert str(info.value).startswith(f"{path}: cannot read the MCAP file: ")
     assert not (tmp_path / "out").exists()
+
+
+def _without_statistics(source: Path, path: Path) -> Path:
+    """Copy an MCAP file's schemas, channels and messages into one without statistics (as a
+    logger that writes no summary counts leaves it)."""
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+
+    with source.open("rb") as src, path.open("wb") as dst:
+        writer = Writer(dst, use_statistics=False)
+        writer.start(profile="ros2")
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for schema, channel, message in make_reader(src).iter_messages():
+            if schema.id not in schemas:
+                schemas[schema.id] = writer.register_schema(
+                    schema.name, schema.encoding, schema.data
+                )
+            if channel.id not in channels:
+                channels[channel.id] = writer.register_channel(
+                    channel.topic, channel.message_encoding, schemas[schema.id]
+                )
+            writer.add_message(
+                channels[channel.id], message.log_time, message.data, message.publish_time
+            )
+        writer.finish()
+    return path
+
+
+def test_a_file_without_statistics_is_scanned(logs: Path, tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+
+    path = _without_statistics(logs / "bare.mcap", tmp_path / "nostats.mcap")
+    with path.open("rb") as handle:
+        assert make_reader(handle).get_summary().statistics is None
+    bare = import_log("mcap", logs / "bare.mcap", logs / "map.toml", tmp_path / "a")
+    scanned = import_log("mcap", path, logs / "map.toml", tmp_path / "b")
+    _same_recording(bare, scanned)
