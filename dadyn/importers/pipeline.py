@@ -30,6 +30,7 @@ from dadyn.data.schema import (
     fin_indices,
     known_columns,
 )
+from dadyn.folder_robot import ROBOT_FILE, is_robot_path, resolve_robot
 from dadyn.importers.checks import DEGREES_JUMP, degrees_problem, longest_run
 from dadyn.importers.errors import Issue, MappingError, SourceError
 from dadyn.importers.mapping import AccelerationSpec, ImportMapping, SourceKind, load_mapping
@@ -600,7 +601,6 @@ def _robot(
     robot plugin has is that plugin (a plugin that fails to load raises its
     :class:`~dadyn.registry.PluginError`), and any other name is only written down.
     """
-    from dadyn.folder_robot import ROBOT_FILE, is_robot_path, resolve_robot
     from dadyn.registry import registry
 
     toml = out_dir / ROBOT_FILE

@@ -11,7 +11,7 @@ from rich.console import Console
 from typer.testing import CliRunner
 
 from dadyn.cli import app
-from dadyn.cli_import import print_report
+from dadyn.cli.imports import print_report
 from dadyn.importers import ImportReport, import_log
 from tests.importers.factory import BAG_MAPPING, BagSpec, lab_log, write_bag
 
