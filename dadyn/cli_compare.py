@@ -167,7 +167,7 @@ def compare(
     try:
         with RichReporter(console, quiet=quiet) as reporter:
             result = run_compare(
-                grid, folder, workers=workers, cache_dir=cache_dir, reporter=reporter
+                cells, folder, workers=workers, cache_dir=cache_dir, reporter=reporter
             )
     except CompareError as exc:
         raise fail(str(exc)) from None

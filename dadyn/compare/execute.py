@@ -1,0 +1,225 @@
+"""Executing a comparison: run the planned cells that are not finished, then analyse and write.
+
+A cell whose results are on disk under the same resolved config is skipped; a cell whose
+manifest holds another config is rerun, never reused. Cells run in separate processes
+(spawned, one torch thread each) when more than one worker is asked for, else in this process.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import pandas as pd
+import torch
+
+from dadyn.compare.analyse import ZERO_SHOT, best_combination, divergence_table, summary_table
+from dadyn.compare.plan import Cell, CompareError, cell_dir
+from dadyn.data.dataset import TransferDataset
+from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
+from dadyn.progress import NullReporter, Reporter
+from dadyn.report import compare as report
+from dadyn.report.run_folder import RESULT_FILES, write_run
+
+CellStatus = Literal["skipped", "ran", "rerun", "failed"]
+
+
+@dataclass
+class CompareResult:
+    """What a comparison did and found."""
+
+    out: Path
+    cells: list[Cell]
+    status: dict[str, CellStatus]
+    errors: dict[str, str]
+    table: pd.DataFrame
+    divergence: pd.DataFrame
+    best: dict[str, Any] | None
+    files: list[Path]
+
+    def count(self, status: CellStatus) -> int:
+        """How many cells ended with ``status``."""
+        return sum(1 for s in self.status.values() if s == status)
+
+
+def is_finished(out: Path, cell: Cell) -> bool:
+    """Whether the cell's run folder holds every result file, written under its config."""
+    folder = cell_dir(out, cell)
+    if not all((folder / f).is_file() for f in RESULT_FILES):
+        return False
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return False
+    return isinstance(manifest, dict) and manifest.get("config") == cell.config_json()
+
+
+_WORKER_DATA: dict[str, TransferDataset] = {}
+"""A worker process's datasets, loaded once per data config for all the cells it runs."""
+
+
+def _data_key(config: ExperimentConfig) -> str:
+    dump = config.model_dump(mode="json")
+    return json.dumps({k: dump[k] for k in ("source", "target", "window", "scaling")})
+
+
+def _run_cell(
+    config_json: dict[str, Any],
+    folder: str,
+    cache_dir: str | None,
+    datasets: dict[str, TransferDataset] | None = None,
+) -> float:
+    """Run one cell into ``folder`` (overwriting it); returns its wall time in seconds."""
+    config = ExperimentConfig.model_validate(config_json)
+    datasets = _WORKER_DATA if datasets is None else datasets
+    cache = Path(cache_dir) if cache_dir else None
+    key = _data_key(config)
+    if key not in datasets:
+        datasets[key] = load_dataset(config, cache)
+    started = time.perf_counter()
+    results = run_experiment(config, data=datasets[key], cache_dir=cache)
+    wall = time.perf_counter() - started
+    write_run(results, Path(folder), force=True, wall_time=wall)
+    return wall
+
+
+def _load_datasets(cells: Sequence[Cell], cache_dir: Path | None) -> dict[str, TransferDataset]:
+    """Each data config's dataset, loaded once before any cell runs: a bad data folder fails
+    here, once, and a simulated dataset is cached before worker processes look for it."""
+    datasets: dict[str, TransferDataset] = {}
+    for cell in cells:
+        key = _data_key(cell.config)
+        if key not in datasets:
+            try:
+                datasets[key] = load_dataset(cell.config, cache_dir)
+            except Exception as exc:
+                raise CompareError(
+                    f"cannot load the robots' recordings: {type(exc).__name__}: {exc}"
+                ) from exc
+    return datasets
+
+
+def _init_worker(threads: int) -> None:
+    torch.set_num_threads(threads)
+
+
+def _run_cells(
+    todo: Sequence[Cell],
+    out: Path,
+    n_workers: int,
+    cache_dir: Path | None,
+    datasets: dict[str, TransferDataset],
+    done: Callable[[Cell, BaseException | None], None],
+) -> None:
+    """Run ``todo`` (in this process, on ``datasets``, for one worker; else in a spawned
+    process pool), calling ``done(cell, error or None)`` as each cell ends."""
+    cache = str(cache_dir) if cache_dir is not None else None
+    if n_workers <= 1:
+        for cell in todo:
+            try:
+                _run_cell(cell.config_json(), str(cell_dir(out, cell)), cache, datasets)
+            except Exception as exc:
+                done(cell, exc)
+            else:
+                done(cell, None)
+        return
+    with ProcessPoolExecutor(
+        max_workers=n_workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_init_worker,
+        initargs=(1,),
+    ) as pool:
+        futures: dict[Future[float], Cell] = {
+            pool.submit(_run_cell, c.config_json(), str(cell_dir(out, c)), cache): c for c in todo
+        }
+        for future in as_completed(futures):
+            done(futures[future], future.exception())
+
+
+def _zero_shot_rmse(out: Path, cell: Cell) -> dict[str, float]:
+    table = pd.read_csv(cell_dir(out, cell) / "results.csv")
+    row = table[table["model"] == ZERO_SHOT]
+    return {f"{ZERO_SHOT} RMSE vx": float(row["rmse_vx"].iloc[0])} if len(row) else {}
+
+
+def _check_cells(cells: Sequence[Cell], workers: int | None) -> None:
+    if not cells:
+        raise CompareError("no cells to compare; plan a grid with dadyn.compare.plan")
+    keys = [c.key for c in cells]
+    for key in keys:
+        if keys.count(key) > 1:
+            raise CompareError(f"cell {key!r} is given twice; pass the cells plan() returns")
+    if workers is not None and workers < 1:
+        raise CompareError(f"workers must be at least 1, got {workers}")
+
+
+def run_compare(
+    cells: Sequence[Cell],
+    out: Path,
+    *,
+    workers: int | None = None,
+    cache_dir: Path | None = None,
+    reporter: Reporter | None = None,
+) -> CompareResult:
+    """Run the unfinished cells, then write the table, plot and divergences.
+
+    Parameters
+    ----------
+    cells
+        What to compare, as :func:`~dadyn.compare.plan.plan` returns it (configs resolved).
+    out
+        The comparison folder; cells go to ``out/cells``.
+    workers
+        Processes running cells at once (default: one per CPU core, at most one per cell);
+        1 runs them in this process.
+    cache_dir
+        The simulated-data cache.
+    reporter
+        Receives a ``cells`` stage (one unit per cell run) and a ``divergence`` stage.
+
+    Returns
+    -------
+    CompareResult
+        Per-cell status (skipped, ran, rerun or failed, with the error), the table, the
+        divergences, the best combination and the files written.
+    """
+    _check_cells(cells, workers)
+    reporter = reporter or NullReporter()
+    out.mkdir(parents=True, exist_ok=True)
+    status: dict[str, CellStatus] = {}
+    todo: list[Cell] = []
+    for cell in cells:
+        if is_finished(out, cell):
+            status[cell.key] = "skipped"
+        else:
+            todo.append(cell)
+            status[cell.key] = "rerun" if (cell_dir(out, cell) / "results.json").exists() else "ran"
+    errors: dict[str, str] = {}
+
+    def done(cell: Cell, exc: BaseException | None) -> None:
+        if exc is not None:
+            status[cell.key] = "failed"
+            errors[cell.key] = f"{type(exc).__name__}: {exc}"
+            reporter.advance("cells", {"failed": float(len(errors))})
+        else:
+            reporter.advance("cells", _zero_shot_rmse(out, cell))
+
+    n_workers = min(len(todo), workers or os.cpu_count() or 1)
+    datasets = _load_datasets(todo, cache_dir)
+    reporter.start("cells", len(todo))
+    _run_cells(todo, out, n_workers, cache_dir, datasets, done)
+    reporter.end("cells")
+
+    finished = [c for c in cells if status[c.key] != "failed" and is_finished(out, c)]
+    table = summary_table(out, finished)
+    best = best_combination(table)
+    divergence = divergence_table(out, finished, reporter=reporter)
+    files = report.write_outputs(out, cells, status, table, best, divergence)
+    return CompareResult(out, list(cells), status, errors, table, divergence, best, files)

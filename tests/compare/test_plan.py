@@ -1,0 +1,101 @@
+"""Planning: cell order, ablations, plugin parameters, and bad input refused before any run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from dadyn import registry as reg
+from dadyn.cli import app
+from dadyn.compare import FULL, CompareError, CompareGrid, cell_dir, plan
+from dadyn.experiment import ExperimentConfig
+from tests.compare.toy import compare_args, runner
+
+
+def _grid(data_dirs, **kw) -> CompareGrid:
+    base = ExperimentConfig().model_dump(mode="json")
+    base["source"]["params"] = {"data_dir": str(data_dirs[0])}
+    base["target"]["params"] = {"data_dir": str(data_dirs[1])}
+    return CompareGrid(base=base, **{"aligners": ("mmd", "kl"), "seeds": 1, **kw})
+
+
+def test_plan_ablations_and_plugin_params(data_dirs) -> None:
+    cells = plan(
+        _grid(
+            data_dirs,
+            ablations=("dyn", "align"),
+            seeds=2,
+            aligner_params={"kl": {"ridge": 0.1}},
+            encoders=("cnn", "gru"),
+        )
+    )
+    keys = [c.key for c in cells]
+    assert keys[:8] == [
+        f"{a}-{e}-seed{k}" for a in ("mmd", "kl") for e in ("cnn", "gru") for k in (0, 1)
+    ]
+    assert keys[8:] == ["mmd-cnn-no_dyn-seed0", "mmd-cnn-no_dyn-seed1",
+                        "mmd-cnn-no_align-seed0", "mmd-cnn-no_align-seed1"]  # fmt: skip
+    by = {c.key: c.config for c in cells}
+    assert by["mmd-cnn-no_dyn-seed1"].train.lambda_dyn == 0
+    assert by["mmd-cnn-no_dyn-seed1"].train.lambda_align == 0.5
+    assert by["mmd-cnn-no_align-seed0"].train.lambda_align == 0
+    assert by["kl-gru-seed0"].aligner.params == {"ridge": 0.1, "direction": "symmetric"}
+    assert by["mmd-gru-seed1"].encoder.params["hidden"] == 32
+    assert {c.variant for c in cells[:8]} == {FULL}
+    assert cell_dir(Path("out"), cells[8]) == Path("out/cells/mmd-cnn-no_dyn-seed0")
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        ({"aligners": ()}, "no aligner to compare"),
+        ({"encoders": ("cnn", "cnn")}, "encoder name 'cnn' twice"),
+        ({"seeds": True}, "seeds must be a positive number of seeds, got True"),
+        ({"ablations": ("dyn", "dyn")}, "an ablation is named twice: dyn, dyn"),
+    ],
+)
+def test_plan_refuses_a_bad_grid(data_dirs, kw: dict, message: str) -> None:
+    with pytest.raises(CompareError) as err:
+        plan(_grid(data_dirs, **kw))
+    assert str(err.value) == message
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--aligners", "mmd,mdd"],
+         f"error: unknown aligners plugin 'mdd'; installed: {', '.join(reg.aligners.names())}. "
+         "Did you mean 'mmd'?"),
+        (["--encoders", "cnn,gur"],
+         f"error: unknown encoders plugin 'gur'; installed: {', '.join(reg.encoders.names())}. "
+         "Did you mean 'gru'?"),
+        (["--seeds", "0"], "error: --seeds must be a positive whole number of seeds, got '0'"),
+        (["--seeds", "two"], "error: --seeds must be a positive whole number of seeds, got 'two'"),
+        (["--aligners", "mmd,,kl"], "error: --aligners has an empty name in 'mmd,,kl'"),
+        (["--aligners", "mmd,mmd"], "error: --aligners names 'mmd' twice"),
+        (["--ablations", "dyn,dny"],
+         "error: unknown ablation 'dny'; choose from: align, dyn"),
+        (["--workers", "0"], "error: --workers must be at least 1, got 0"),
+        (["-o", "aligner.params.sigma=0.5"],
+         "error: -o aligner.params.sigma=0.5: compare sets aligner per cell; use --aligners, "
+         "and -o aligners.<name>.<parameter>=<value> for parameters"),
+        (["-o", "seed=3"], "error: -o seed=3: compare sets seed per cell; use --seeds"),
+        (["-o", "aligners.mmd.sigma=-1"],
+         "error: aligner 'mmd' with encoder 'cnn': invalid experiment config:\n"
+         "  aligner.params.sigma: Input should be greater than 0 (got -1)"),
+        (["-o", "aligners.kl.ridge=1"],
+         "error: parameters given for aligner 'kl', which is not compared (aligners: mmd, none)"),
+        (["-o", "train.lamda_dyn=0"],
+         "error: invalid experiment config:\n"
+         "  train.lamda_dyn: Extra inputs are not permitted (got 0)"),
+    ],
+)  # fmt: skip
+def test_bad_input_is_refused_before_anything_runs(
+    data_dirs, tmp_path: Path, extra: list[str], message: str
+) -> None:
+    out = tmp_path / "cmp"
+    res = runner.invoke(app, [*compare_args(data_dirs, out), *extra])
+    assert res.exit_code == 1, res.output
+    assert res.stderr.strip() == message
+    assert not out.exists()
