@@ -95,8 +95,10 @@ def _axes(
 
 
 def _rmse_table(result: CompareResult) -> Table:
-    rows = result.table[result.table["model"] == "AE source head"]
-    table = Table(title="AE source head (zero-shot on the target): RMSE, mean ± std over seeds")
+    from dadyn.compare import ZERO_SHOT
+
+    rows = result.table[result.table["model"] == ZERO_SHOT]
+    table = Table(title=f"{ZERO_SHOT} (zero-shot on the target): RMSE, mean ± std over seeds")
     for col in ("aligner", "encoder", "variant", "RMSE vx", "RMSE vy", "RMSE wz"):
         table.add_column(col, justify="right" if col.startswith("RMSE") else "left")
     for _, r in rows.iterrows():
@@ -208,7 +210,7 @@ def compare(
     first = cells[0].config
     folder = out or Path("runs") / f"compare-{first.source.name}-to-{first.target.name}"
     with RichReporter(console, quiet=quiet) as reporter:
-        result = run_compare(grid, folder, workers=workers, cache_dir=cache_dir, reporter=reporter)
+        result = run_compare(cells, folder, workers=workers, cache_dir=cache_dir, reporter=reporter)
     _print_result(result, folder)
     if result.errors:
         raise typer.Exit(1)
