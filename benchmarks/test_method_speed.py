@@ -19,8 +19,8 @@ from torch.utils.data import DataLoader, Dataset
 from dadyn.data.batches import PairedBatches
 from dadyn.models.autoencoder import Autoencoder
 from dadyn.models.cnn import CnnConfig, CnnEncoder
-from dadyn.models.mmd import MmdAligner
 from dadyn.train import TrainConfig, make_adam, train_autoencoder
+from dadyn_aligners.mmd import MmdAligner
 
 ROUNDS = 7
 
@@ -41,7 +41,7 @@ def test_mmd_forward_backward(benchmark) -> None:
     g = torch.Generator().manual_seed(0)
     x = torch.randn(128, 16, generator=g, requires_grad=True)
     y = torch.randn(128, 16, generator=g) + 0.5
-    aligner = MmdAligner()
+    aligner = MmdAligner(latent_dim=16)
 
     def step() -> None:
         x.grad = None
@@ -55,7 +55,9 @@ def test_ae_training_step(benchmark, bench_data) -> None:
     src, tgt = bench_data.source.splits["train"], bench_data.target.splits["train"]
     cfg = TrainConfig(epochs=1)
     sub_s, sub_t = src.subset(torch.arange(128)), tgt.subset(torch.arange(128))
-    benchmark(lambda: train_autoencoder(model, MmdAligner(), sub_s, sub_t, cfg, seed=0))
+    benchmark(
+        lambda: train_autoencoder(model, MmdAligner(latent_dim=16), sub_s, sub_t, cfg, seed=0)
+    )
 
 
 def _recon(model: Autoencoder, z: torch.Tensor, x: torch.Tensor, k: int) -> torch.Tensor:
@@ -148,16 +150,16 @@ def test_epoch_throughput_against_plain_loop(bench_data, capsys) -> None:
     per_epoch = 2 * half * math.ceil(n / half)
 
     def ours() -> int:
-        train_autoencoder(_model(bench_data), MmdAligner(), src, tgt, cfg, seed=0)
+        train_autoencoder(_model(bench_data), MmdAligner(latent_dim=16), src, tgt, cfg, seed=0)
         return per_epoch
 
     def plain() -> int:
-        return plain_epoch(_model(bench_data), MmdAligner(), src, tgt, cfg.batch_size)
+        return plain_epoch(_model(bench_data), MmdAligner(latent_dim=16), src, tgt, cfg.batch_size)
 
     batches = pregathered_batches(src, tgt, cfg.batch_size)
 
     def model_only() -> int:
-        return model_only_epoch(_model(bench_data), MmdAligner(), batches)
+        return model_only_epoch(_model(bench_data), MmdAligner(latent_dim=16), batches)
 
     rates: dict[str, list[float]] = {"dadyn": [], "plain": [], "model only": []}
     loops = (("dadyn", ours), ("plain", plain), ("model only", model_only))

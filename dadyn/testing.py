@@ -1,9 +1,9 @@
-"""Conformance checks for aligner and encoder plugins, for the plugin authors' own tests.
+"""Conformance checks for plugins of every group, for the plugin authors' own tests.
 
 Each check is a plain function that raises :class:`AssertionError` with a message naming the
 plugin and what it got wrong, so it drops into any test runner::
 
-    from dadyn.testing import check_aligner, check_encoder
+    from dadyn.testing import check_aligner, check_encoder, check_probe, check_robot
 
     def test_my_aligner_conforms() -> None:
         check_aligner(MyAligner)
@@ -11,49 +11,50 @@ plugin and what it got wrong, so it drops into any test runner::
     def test_my_encoder_conforms() -> None:
         check_encoder(MyEncoder, n_features=22, window=50)
 
-What an aligner must show (``shared/design.md``, "The maths, exactly"): a scalar loss, ≈ 0 for
-two samples of one distribution, growing with a shift, a non-zero gradient to its inputs,
-the same value under the same seed, and a Config that round-trips. "The loss goes down"
-proves none of this.
+Each checks what its group's base class declares (:class:`~dadyn.models.aligner.Aligner`,
+:class:`~dadyn.models.encoder.Encoder`, :class:`~dadyn.models.probe.Probe`,
+:class:`~dadyn.robot.Robot`), after the contract every plugin meets (``name``, a frozen
+``Config`` that forbids unknown keys and round-trips, ``from_config``).
 
-Two conventions let one check serve every kind of aligner:
+What an aligner must show: a scalar loss, ≈ 0 for two samples of one distribution, growing
+with a shift, a non-zero gradient to its inputs, the same value under the same seed, its
+``stats`` a dict of numbers, and a Config that round-trips. "The loss goes down" proves none
+of this. It is built as the experiment builds it, ``from_config(config, latent_dim=D)``.
 
-- An aligner whose loss is not itself a divergence (an adversarial one, whose loss is its
-  discriminator's cross-entropy) defines ``divergence(z_source, z_target)``; the ≈ 0 and
-  growth checks measure that instead of ``forward``. An aligner with trainable parameters
-  has them fitted first (Adam on the aligner's own parameters, minimising ``forward`` as
-  the trainer does) and is measured on fresh samples, so that a critic's overfitting does
-  not pass for a divergence.
-- An aligner that deliberately aligns nothing (the ``none`` ablation) sets the class
-  attribute ``aligns = False``; it must then return exactly 0, still attached to the graph.
-
-Aligners are built with ``latent_dim=D`` when their constructor accepts it
-(:func:`build_kwargs`), as the experiment builds them.
+The ≈ 0 and growth checks measure :meth:`~dadyn.models.aligner.Aligner.divergence` (the loss
+itself unless the aligner overrides it, as an adversarial one does, whose loss is its
+discriminator's cross-entropy). An aligner with trainable parameters has them fitted first
+(Adam on the aligner's own parameters, minimising ``forward`` as the trainer does) and is
+measured on fresh samples, so that a critic's overfitting does not pass for a divergence. An
+aligner that deliberately aligns nothing (the ``none`` ablation) declares ``aligns = False``;
+it must then return exactly 0, still attached to the graph.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
+import numpy as np
 import torch
 from pydantic import ValidationError
 from torch import nn
 
 from dadyn.models.aligner import Aligner
 from dadyn.models.encoder import Encoder
-from dadyn.plugin import PluginConfig, accepts_kwarg, build_kwargs, contract_problems
+from dadyn.models.probe import Probe
+from dadyn.plugin import PluginConfig, contract_problems
+from dadyn.robot import Robot, RobotDescriptor
 
 __all__ = [
     "SHIFTS",
-    "accepts_kwarg",
-    "aligner_divergence",
-    "build_kwargs",
     "check_aligner",
     "check_config",
     "check_contract",
     "check_encoder",
+    "check_probe",
+    "check_robot",
     "fit_aligner",
 ]
 
@@ -137,6 +138,23 @@ def _build(cls: type, cfg: PluginConfig, seed: int, kwargs: Mapping[str, Any]) -
         ) from exc
 
 
+def _check_rebuilds(
+    cls: type, cfg: PluginConfig, seed: int, kwargs: Mapping[str, Any], module: nn.Module
+) -> tuple[nn.Module, nn.Module]:
+    """A second build under ``seed`` has ``module``'s weights, and a build under another seed
+    loads them. Returns (the second build, the reloaded one)."""
+    other = _build(cls, cfg, seed, kwargs)
+    for key, value in module.state_dict().items():
+        if not torch.equal(value, other.state_dict()[key]):
+            raise _fail(cls, f"is not deterministic under a seed: {key!r} differs between builds")
+    restored = _build(cls, cfg, seed + 1, kwargs)
+    try:
+        restored.load_state_dict(module.state_dict())
+    except Exception as exc:
+        raise _fail(cls, f"cannot load its own state_dict: {exc}") from exc
+    return other, restored
+
+
 def _scalar(cls: type, value: object, what: str) -> torch.Tensor:
     if not isinstance(value, torch.Tensor):
         raise _fail(cls, f"{what} returned a {type(value).__name__}, not a torch.Tensor")
@@ -147,6 +165,22 @@ def _scalar(cls: type, value: object, what: str) -> torch.Tensor:
     if not torch.isfinite(value):
         raise _fail(cls, f"{what} returned {value.item()}, not a finite number")
     return value
+
+
+def _check_stats(cls: type, stats: object, after: str) -> None:
+    """``stats`` is a dict of names to plain numbers (what the trainer and reports log)."""
+    if not isinstance(stats, dict):
+        raise _fail(cls, f"stats after {after} is a {type(stats).__name__}, not a dict")
+    bad = {
+        k: v
+        for k, v in stats.items()
+        if not isinstance(k, str) or isinstance(v, bool) or not isinstance(v, int | float)
+    }
+    if bad:
+        raise _fail(
+            cls,
+            f"stats after {after} must map names to floats (use .item()), got {bad!r}",
+        )
 
 
 def _trainable(module: nn.Module) -> list[nn.Parameter]:
@@ -184,14 +218,125 @@ def fit_aligner(
         opt.step()
 
 
-def aligner_divergence(
-    aligner: Aligner, z_source: torch.Tensor, z_target: torch.Tensor
-) -> torch.Tensor:
-    """The aligner's divergence: ``divergence()`` where it defines one, else its loss."""
-    measure = getattr(aligner, "divergence", None)
-    if callable(measure):
-        return measure(z_source, z_target)
-    return aligner(z_source, z_target, progress=1.0)
+def _check_declared(cls: type) -> None:
+    """The class attributes the trainer reads: ``aligns`` a bool, ``lr_scale`` positive."""
+    if not isinstance(cls.aligns, bool):
+        raise _fail(cls, f"aligns is {cls.aligns!r}, not a bool")
+    scale = cls.lr_scale
+    if isinstance(scale, bool) or not isinstance(scale, int | float) or not scale > 0:
+        raise _fail(cls, f"lr_scale is {scale!r}, not a positive number")
+
+
+def _check_forward(cls: type, aligner: Aligner, a: torch.Tensor, b: torch.Tensor) -> None:
+    """Scalar losses at every progress and for unequal batch sizes; ``stats`` logged."""
+    _check_stats(cls, aligner.stats, "construction")
+    aligner.train()
+    n = a.shape[0]
+    for progress in (0.0, 0.5, 1.0):
+        _scalar(cls, aligner(a, b + 1.0, progress=progress), f"forward at progress {progress}")
+        _check_stats(cls, aligner.stats, f"forward at progress {progress}")
+    _scalar(cls, aligner(a[: n // 2], b[: n // 4] + 1.0, progress=0.5), "forward on m ≠ n")
+
+
+def _check_seeded(
+    cls: type,
+    cfg: PluginConfig,
+    seed: int,
+    kwargs: Mapping[str, Any],
+    aligner: Aligner,
+    pair: tuple[torch.Tensor, torch.Tensor],
+) -> None:
+    """Builds and losses are reproducible under one seed, and the weights reload."""
+    a, b = pair
+    other, _ = _check_rebuilds(cls, cfg, seed, kwargs, aligner)
+    values = []
+    for module in (aligner, other, aligner):
+        torch.manual_seed(seed)
+        values.append(module(a, b + 1.0, progress=0.5).item())
+    if len(set(values)) != 1:
+        raise _fail(cls, f"is not deterministic under a seed: one batch gave {values}")
+
+
+def _check_aligns_nothing(cls: type, aligner: Aligner, a: torch.Tensor, b: torch.Tensor) -> None:
+    """An aligner declaring ``aligns = False`` returns exactly 0, attached to the graph."""
+    x, y = a.clone().requires_grad_(), (b * 3.0 + 2.0).requires_grad_()
+    out = _scalar(cls, aligner(x, y, progress=1.0), "forward")
+    if out.item() != 0.0:
+        raise _fail(cls, f"declares aligns = False but returned {out.item()}, not 0")
+    if not out.requires_grad:
+        raise _fail(cls, "declares aligns = False but its 0 is not attached to the graph")
+    out.backward()
+
+
+def _divergences(
+    build: Callable[[], Aligner],
+    pair: tuple[torch.Tensor, torch.Tensor],
+    fit_pair: tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor] | None,
+    shifts: Sequence[float],
+    fit_steps: int,
+) -> list[torch.Tensor]:
+    """The divergence of a fresh aligner at shift 0 and at each shift, a critic fitted first
+    on ``fit_pair``'s first two samples and measured on its last two."""
+    out = []
+    for shift in (0.0, *shifts):
+        fresh = build()
+        if fit_pair is None:
+            xs, ys = pair[0], pair[1] * (1 + shift) + shift
+        else:
+            fit_a, fit_b, new_a, new_b = fit_pair
+            fit_aligner(fresh, fit_a, fit_b * (1 + shift) + shift, steps=fit_steps)
+            xs, ys = new_a, new_b * (1 + shift) + shift
+        fresh.eval()
+        with torch.no_grad():
+            out.append(fresh.divergence(xs, ys))
+    return out
+
+
+def _check_growth(
+    cls: type,
+    build: Callable[[], Aligner],
+    pair: tuple[torch.Tensor, torch.Tensor],
+    fit_pair: tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor] | None,
+    shifts: Sequence[float],
+    fit_steps: int,
+) -> None:
+    """The divergence is ≈ 0 on one distribution and grows strictly with each shift."""
+    try:
+        values = _divergences(build, pair, fit_pair, shifts, fit_steps)
+    except ValueError as exc:
+        raise _fail(cls, str(exc)) from exc
+    measured = [_scalar(cls, v, "divergence").item() for v in values]
+    same, largest = measured[0], measured[-1]
+    shown = ", ".join(f"{s:g}: {v:.4g}" for s, v in zip((0.0, *shifts), measured, strict=True))
+    if not largest > 0 or any(v2 <= v1 for v1, v2 in itertools.pairwise(measured)):
+        raise _fail(cls, f"does not grow with a shift: divergence by shift {{{shown}}}")
+    if abs(same) > 0.1 * largest:
+        raise _fail(
+            cls,
+            f"is not ≈ 0 on two samples of one distribution: {same:.4g}, more than 10% of "
+            f"{largest:.4g} at shift {shifts[-1]:g} (divergence by shift {{{shown}}})",
+        )
+
+
+def _check_gradient(cls: type, aligner: Aligner, a: torch.Tensor, b: torch.Tensor) -> None:
+    """The loss sends a finite, non-zero gradient to both batches at progress 1."""
+    aligner.train()
+    x, y = a.clone().requires_grad_(), (b * 2.0 + 1.0).requires_grad_()
+    out = aligner(x, y, progress=1.0)
+    if not out.requires_grad:
+        raise _fail(
+            cls,
+            "sends no gradient to z_source or z_target: its loss is not attached to the graph "
+            "(computed under no_grad, or detached?)",
+        )
+    out.backward()
+    for label, t in (("z_source", x), ("z_target", y)):
+        if t.grad is None:
+            raise _fail(cls, f"sends no gradient to {label} (computed under no_grad, or detached?)")
+        if not torch.isfinite(t.grad).all():
+            raise _fail(cls, f"sends a non-finite gradient to {label}")
+        if t.grad.abs().sum().item() == 0:
+            raise _fail(cls, f"sends an all-zero gradient to {label} at progress 1")
 
 
 def check_aligner(
@@ -215,7 +360,7 @@ def check_aligner(
     config
         The configuration to check (default: ``cls.Config()``).
     dim, n
-        Latent size and samples per robot of the synthetic latents.
+        Latent size (passed as ``latent_dim``) and samples per robot of the synthetic latents.
     seed
         Seed of the synthetic latents and of the aligner's construction.
     n_fit, fit_steps
@@ -225,95 +370,28 @@ def check_aligner(
     shifts
         Increasing shifts s of the target, z ↦ (1 + s)·z + s; the divergence must grow.
     **kwargs
-        More keyword arguments for ``from_config`` (``latent_dim=dim`` is added when the
-        constructor accepts it).
+        More keyword arguments for ``from_config``.
     """
     check_contract(cls, Aligner)
+    _check_declared(cls)
     cfg = check_config(cls, config)
-    kwargs = {**build_kwargs(cls, latent_dim=dim), **kwargs}
+    kwargs = {"latent_dim": dim, **kwargs}
     gen = torch.Generator().manual_seed(seed)
     a, b = torch.randn(n, dim, generator=gen), torch.randn(n, dim, generator=gen)
 
     aligner = _build(cls, cfg, seed, kwargs)
     if not isinstance(aligner, Aligner):
         raise _fail(cls, f"from_config built a {type(aligner).__name__}, not an Aligner")
-    aligner.train()
-    for progress in (0.0, 0.5, 1.0):
-        _scalar(cls, aligner(a, b + 1.0, progress=progress), f"forward at progress {progress}")
-    _scalar(cls, aligner(a[: n // 2], b[: n // 4] + 1.0, progress=0.5), "forward on m ≠ n")
-
-    other = _build(cls, cfg, seed, kwargs)
-    for key, value in aligner.state_dict().items():
-        if not torch.equal(value, other.state_dict()[key]):
-            raise _fail(cls, f"is not deterministic under a seed: {key!r} differs between builds")
-    values = []
-    for module in (aligner, other, aligner):
-        torch.manual_seed(seed)
-        values.append(module(a, b + 1.0, progress=0.5).item())
-    if len(set(values)) != 1:
-        raise _fail(cls, f"is not deterministic under a seed: one batch gave {values}")
-    restored = _build(cls, cfg, seed + 1, kwargs)
-    try:
-        restored.load_state_dict(aligner.state_dict())
-    except Exception as exc:
-        raise _fail(cls, f"cannot load its own state_dict: {exc}") from exc
-
-    if not getattr(cls, "aligns", True):
-        x, y = a.clone().requires_grad_(), (b * 3.0 + 2.0).requires_grad_()
-        out = _scalar(cls, aligner(x, y, progress=1.0), "forward")
-        if out.item() != 0.0:
-            raise _fail(cls, f"declares aligns = False but returned {out.item()}, not 0")
-        if not out.requires_grad:
-            raise _fail(cls, "declares aligns = False but its 0 is not attached to the graph")
-        out.backward()
+    _check_forward(cls, aligner, a, b)
+    _check_seeded(cls, cfg, seed, kwargs, aligner, (a, b))
+    if not cls.aligns:
+        _check_aligns_nothing(cls, aligner, a, b)
         return
-
-    critic = bool(_trainable(aligner))
-    if critic:
-        fit_a, fit_b, new_a, new_b = (torch.randn(n_fit, dim, generator=gen) for _ in range(4))
-    measured = []
-    for shift in (0.0, *shifts):
-        fresh = _build(cls, cfg, seed, kwargs)
-        if critic:
-            try:
-                fit_aligner(fresh, fit_a, fit_b * (1 + shift) + shift, steps=fit_steps)
-            except ValueError as exc:
-                raise _fail(cls, str(exc)) from exc
-            xs, ys = new_a, new_b * (1 + shift) + shift
-        else:
-            xs, ys = a, b * (1 + shift) + shift
-        fresh.eval()
-        with torch.no_grad():
-            measured.append(_scalar(cls, aligner_divergence(fresh, xs, ys), "divergence").item())
-    same, largest = measured[0], measured[-1]
-    shown = ", ".join(f"{s:g}: {v:.4g}" for s, v in zip((0.0, *shifts), measured, strict=True))
-    if not largest > 0 or any(v2 <= v1 for v1, v2 in itertools.pairwise(measured)):
-        raise _fail(cls, f"does not grow with a shift: divergence by shift {{{shown}}}")
-    if abs(same) > 0.1 * largest:
-        raise _fail(
-            cls,
-            f"is not ≈ 0 on two samples of one distribution: {same:.4g}, more than 10% of "
-            f"{largest:.4g} at shift {shifts[-1]:g} (divergence by shift {{{shown}}})",
-        )
-
-    aligner = _build(cls, cfg, seed, kwargs)
-    aligner.train()
-    x, y = a.clone().requires_grad_(), (b * 2.0 + 1.0).requires_grad_()
-    out = aligner(x, y, progress=1.0)
-    if not out.requires_grad:
-        raise _fail(
-            cls,
-            "sends no gradient to z_source or z_target: its loss is not attached to the graph "
-            "(computed under no_grad, or detached?)",
-        )
-    out.backward()
-    for label, t in (("z_source", x), ("z_target", y)):
-        if t.grad is None:
-            raise _fail(cls, f"sends no gradient to {label} (computed under no_grad, or detached?)")
-        if not torch.isfinite(t.grad).all():
-            raise _fail(cls, f"sends a non-finite gradient to {label}")
-        if t.grad.abs().sum().item() == 0:
-            raise _fail(cls, f"sends an all-zero gradient to {label} at progress 1")
+    fit_pair = None
+    if _trainable(aligner):
+        fit_pair = tuple(torch.randn(n_fit, dim, generator=gen) for _ in range(4))
+    _check_growth(cls, lambda: _build(cls, cfg, seed, kwargs), (a, b), fit_pair, shifts, fit_steps)
+    _check_gradient(cls, _build(cls, cfg, seed, kwargs), a, b)
 
 
 def check_encoder(
@@ -374,18 +452,95 @@ def check_encoder(
     if missing:
         raise _fail(cls, f"parameters that get no gradient: {', '.join(missing)}")
 
-    other = _build(cls, cfg, seed, kwargs)
-    for key, value in encoder.state_dict().items():
-        if not torch.equal(value, other.state_dict()[key]):
-            raise _fail(cls, f"is not deterministic under a seed: {key!r} differs between builds")
-    restored = _build(cls, cfg, seed + 1, kwargs)
-    try:
-        restored.load_state_dict(encoder.state_dict())
-    except Exception as exc:
-        raise _fail(cls, f"cannot load its own state_dict: {exc}") from exc
+    other, restored = _check_rebuilds(cls, cfg, seed, kwargs, encoder)
     encoder.eval()
     for module in (other, restored):
         module.eval()
         with torch.no_grad():
             if not torch.equal(module(x), encoder(x)):
                 raise _fail(cls, "is not deterministic: the same weights gave other latents")
+
+
+def _probe_data(n: int, dim: int, seed: int) -> tuple[np.ndarray, ...]:
+    """Train and validation latents (n × dim) with labels (n × 3) linear in them, plus noise."""
+    rng = np.random.default_rng(seed)
+    w = rng.normal(size=(dim, 3))
+    out = []
+    for _ in range(2):
+        z = rng.normal(size=(n, dim))
+        out += [z, z @ w + 0.05 * rng.normal(size=(n, 3))]
+    return tuple(out)
+
+
+def _check_predictions(cls: type, pred: object, n: int, what: str) -> np.ndarray:
+    if not isinstance(pred, np.ndarray):
+        raise _fail(cls, f"predict on {what} returned a {type(pred).__name__}, not an ndarray")
+    if pred.shape != (n, 3):
+        raise _fail(cls, f"predict on {what} returned shape {pred.shape}, expected {(n, 3)} (N, 3)")
+    if not np.issubdtype(pred.dtype, np.floating) or not np.isfinite(pred).all():
+        raise _fail(cls, f"predict on {what} returned non-finite or non-floating labels")
+    return pred
+
+
+def check_probe(
+    cls: type,
+    config: PluginConfig | None = None,
+    *,
+    dim: int = 6,
+    n: int = 200,
+    seed: int = 0,
+    **kwargs: Any,
+) -> None:
+    """Check a probe class against the probe contract; raise AssertionError if broken.
+
+    Built by ``from_config(config)``, ``fit(z, y, z_val, y_val)`` must return the probe itself
+    and leave ``stats`` a dict of numbers; ``predict(z)`` must map (N, D) latents to (N, 3)
+    finite labels, the same for the same fit; and on labels that are a linear map of the
+    latents plus a little noise, it must explain most of the validation variance (R² > 0.5).
+    """
+    check_contract(cls, Probe)
+    cfg = check_config(cls, config)
+    z, y, z_val, y_val = _probe_data(n, dim, seed)
+    probe = _build(cls, cfg, seed, kwargs)
+    if not isinstance(probe, Probe):
+        raise _fail(cls, f"from_config built a {type(probe).__name__}, not a Probe")
+    _check_stats(cls, probe.stats, "construction")
+    fitted = probe.fit(z, y, z_val, y_val)
+    if fitted is not probe:
+        raise _fail(cls, f"fit returned {type(fitted).__name__} {fitted!r}, not the probe (self)")
+    _check_stats(cls, probe.stats, "fit")
+    pred = _check_predictions(cls, probe.predict(z_val), n, f"({n}, {dim}) latents")
+    _check_predictions(cls, probe.predict(z_val[:7]), 7, f"(7, {dim}) latents")
+    again = _build(cls, cfg, seed, kwargs).fit(z, y, z_val, y_val).predict(z_val)
+    if not np.array_equal(np.asarray(again), pred):
+        raise _fail(cls, "is not deterministic: two fits on the same data predict differently")
+    r2 = 1.0 - float(((pred - y_val) ** 2).sum() / ((y_val - y_val.mean(axis=0)) ** 2).sum())
+    if not r2 > 0.5:
+        raise _fail(cls, f"explains R² = {r2:.3g} of labels linear in the latents, expected > 0.5")
+
+
+def check_robot(cls: type, config: PluginConfig | None = None, **kwargs: Any) -> None:
+    """Check a robot class against the robot contract; raise AssertionError if broken.
+
+    Built by ``from_config(config)``, ``descriptor()`` must return a
+    :class:`~dadyn.robot.RobotDescriptor` (the same one on each call) and ``recordings`` must
+    be callable. Nothing is simulated or read: the recordings are checked where they are
+    loaded, against the descriptor.
+    """
+    check_contract(cls, Robot)
+    cfg = check_config(cls, config)
+    robot = _build(cls, cfg, 0, kwargs)
+    if not isinstance(robot, Robot):
+        raise _fail(cls, f"from_config built a {type(robot).__name__}, not a Robot")
+    try:
+        desc = robot.descriptor()
+    except Exception as exc:
+        raise _fail(cls, f"descriptor() failed: {type(exc).__name__}: {exc}") from exc
+    if not isinstance(desc, RobotDescriptor):
+        raise _fail(
+            cls, f"descriptor() returned a {type(desc).__name__}, not a dadyn.robot.RobotDescriptor"
+        )
+    if robot.descriptor() != desc:
+        raise _fail(cls, "descriptor() returned a different descriptor on a second call")
+    if not callable(robot.recordings):
+        raise _fail(cls, "recordings is not callable")

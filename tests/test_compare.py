@@ -132,12 +132,12 @@ def test_divergence_against_none(compared) -> None:
     assert set(div["measure"]) == {"mmd loss"}
     assert (div["reduced"] == (div["aligned"] < div["none"])).all()
 
-    from dadyn.models.mmd import MmdAligner
+    from dadyn_aligners.mmd import MmdAligner
 
     with np.load(out / "cells" / "none-cnn-seed1" / "embeddings.npz") as npz:
         zs, zt = torch.from_numpy(npz["latents_source"]), torch.from_numpy(npz["latents_target"])
     assert len(zs) <= 1000 and len(zt) <= 1000
-    want = MmdAligner()(zs.double(), zt.double()).item()
+    want = MmdAligner(latent_dim=zs.shape[1])(zs.double(), zt.double()).item()
     assert div.loc[1, "none"] == pytest.approx(want, rel=1e-6)
 
 

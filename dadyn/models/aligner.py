@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import ClassVar
+from typing import Any, ClassVar, Self
 
 import numpy as np
 import torch
 from torch import nn
 
-from dadyn.plugin import Plugin
+from dadyn.plugin import Plugin, PluginConfig
 
 
 class Aligner(Plugin, nn.Module):
@@ -17,10 +17,12 @@ class Aligner(Plugin, nn.Module):
 
     What the trainer, ``dadyn compare`` and the conformance checks rely on, all declared here:
 
-    - the constructor takes the config and ``latent_dim=D`` (the encoder's latent size, always
-      passed, so that an aligner owning parameters, e.g. a domain discriminator, can size them
-      before the optimiser is made);
-    - ``forward(z_source, z_target, progress=...)`` returns the scalar loss;
+    - the constructor is ``(config=None, *, latent_dim: int)``: ``latent_dim=D`` is the
+      encoder's latent size, always passed (by the registry's ``create(..., latent_dim=D)``),
+      so that an aligner owning parameters, e.g. a domain discriminator, can size them
+      before the optimiser is made;
+    - ``forward(z_source, z_target, progress=...)`` returns the scalar loss; it starts with
+      :meth:`check_batches`, the one input check;
     - ``stats`` holds the last call's diagnostics (e.g. the kernel bandwidth), logged by the
       trainer; empty until the first call;
     - ``lr_scale``: the trainer optimises the aligner's own parameters at ``lr × lr_scale``;
@@ -35,27 +37,41 @@ class Aligner(Plugin, nn.Module):
     lr_scale: ClassVar[float] = 1.0
     aligns: ClassVar[bool] = True
 
-    def __init__(self, *, latent_dim: int | None = None) -> None:
+    def __init__(self, *, latent_dim: int) -> None:
         nn.Module.__init__(self)
-        if latent_dim is not None and (
-            isinstance(latent_dim, bool) or not isinstance(latent_dim, int) or latent_dim <= 0
-        ):
-            raise ValueError(f"latent_dim must be a positive integer, got {latent_dim!r}")
+        if isinstance(latent_dim, bool) or not isinstance(latent_dim, int) or latent_dim <= 0:
+            raise ValueError(
+                f"the {self.name} aligner needs latent_dim, a positive integer (the encoder's "
+                f"latent size), got {latent_dim!r}"
+            )
         self.latent_dim = latent_dim
         self.stats: dict[str, float] = {}
 
+    @classmethod
+    def from_config(
+        cls, config: PluginConfig | None = None, *, latent_dim: int | None = None, **kwargs: Any
+    ) -> Self:
+        """Build the aligner from a validated config for latents of size ``latent_dim``."""
+        if latent_dim is None:
+            raise ValueError(
+                f"the {cls.name} aligner needs the encoder's latent size: build it with "
+                "from_config(config, latent_dim=encoder.latent_dim)"
+            )
+        return super().from_config(config, latent_dim=latent_dim, **kwargs)
+
     def check_batches(self, z_source: torch.Tensor, z_target: torch.Tensor) -> None:
-        """Refuse anything but two (n, D) batches of one D (this aligner's, when known)."""
-        d = self.latent_dim if self.latent_dim is not None else z_source.shape[-1]
+        """Refuse anything but two (n, D) batches of this aligner's D, each non-empty."""
+        d = self.latent_dim
         if (
             z_source.ndim != 2
             or z_target.ndim != 2
             or z_source.shape[1] != d
             or z_target.shape[1] != d
+            or z_source.shape[0] == 0
+            or z_target.shape[0] == 0
         ):
-            shown = "D" if self.latent_dim is None else str(d)
             raise ValueError(
-                f"the {self.name} aligner needs two (n, {shown}) batches of one D, got "
+                f"the {self.name} aligner needs two non-empty (n, {d}) batches, got "
                 f"{tuple(z_source.shape)} and {tuple(z_target.shape)}"
             )
 

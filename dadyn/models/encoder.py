@@ -3,18 +3,42 @@
 from __future__ import annotations
 
 from abc import abstractmethod
+from typing import Any, Self
 
 import torch
 from torch import nn
 
-from dadyn.plugin import Plugin
+from dadyn.plugin import Plugin, PluginConfig
 
 
 class Encoder(Plugin, nn.Module):
     """Maps windows of sensor and actuation features to latent vectors.
 
-    Implementations are built by ``from_config(config, n_features=F, window=T)``.
+    What the experiment and the conformance checks (:func:`dadyn.testing.check_encoder`)
+    rely on, all declared here:
+
+    - the constructor is ``(config, *, n_features: int, window: int)``, built by
+      :meth:`from_config` with the data's feature count F and window length T;
+    - :attr:`latent_dim`: the size D of the latent, a positive int, known once built (the
+      aligner and the heads are sized from it);
+    - ``forward(x)`` maps (B, T, F) to (B, D), each window independently of the rest of its
+      batch in eval mode, differentiably in ``x`` and in every parameter.
     """
+
+    @classmethod
+    def from_config(
+        cls, config: PluginConfig | None = None, *, n_features: int, window: int, **kwargs: Any
+    ) -> Self:
+        """Build the encoder for windows of ``window`` samples of ``n_features`` features."""
+        return super().from_config(config, n_features=n_features, window=window, **kwargs)
+
+    def check_sizes(self, n_features: int, window: int) -> None:
+        """Refuse a non-positive feature count or window length, naming the encoder."""
+        if n_features <= 0 or window <= 0:
+            raise ValueError(
+                f"{self.name} encoder needs positive n_features and window, "
+                f"got {n_features} and {window}"
+            )
 
     @property
     @abstractmethod

@@ -28,12 +28,14 @@ class LinearProbeConfig(PluginConfig):
 
 
 class LinearProbe(Probe):
-    """Standardised latents → ridge regression to (vx, vy, wz)."""
+    """Standardised latents → ridge regression to (vx, vy, wz); ``stats`` is ``{"alpha": α}``,
+    the penalty chosen on validation."""
 
     name = "linear"
     Config = LinearProbeConfig
 
     def __init__(self, config: LinearProbeConfig | None = None) -> None:
+        super().__init__()
         self.config = config if config is not None else LinearProbeConfig()
         self.alpha: float | None = None
         self.val_mse: dict[float, float] = {}
@@ -56,6 +58,7 @@ class LinearProbe(Probe):
                 best = (alpha, model)
         assert best is not None
         self.alpha, self._model = best
+        self.stats = {"alpha": self.alpha}
         return self
 
     def predict(self, z: np.ndarray) -> np.ndarray:

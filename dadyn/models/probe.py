@@ -12,11 +12,27 @@ from dadyn.plugin import Plugin
 
 class Probe(Plugin):
     """Fits latents ``z`` (N × D) to labels ``y`` (N × 3: vx, vy, wz), choosing its own
-    regularisation on the validation set."""
+    regularisation on the validation set.
+
+    What the experiment and the conformance checks (:func:`dadyn.testing.check_probe`) rely
+    on, all declared here:
+
+    - the constructor is ``(config=None)``, built by ``from_config(config)``;
+    - :meth:`fit` returns the probe itself, fitted, and fills ``stats``;
+    - :meth:`predict` maps (N, D) latents to (N, 3) labels;
+    - ``stats``: what the fit chose (e.g. the linear probe's ``{"alpha": α}``), names to
+      floats, reported with the results; empty until fitted.
+    """
+
+    stats: dict[str, float]
+
+    def __init__(self) -> None:
+        self.stats = {}
 
     @abstractmethod
     def fit(self, z: np.ndarray, y: np.ndarray, z_val: np.ndarray, y_val: np.ndarray) -> Self:
-        """Fit on training latents and labels, selecting hyper-parameters on validation."""
+        """Fit on training latents and labels, selecting hyper-parameters on validation;
+        return ``self``."""
 
     @abstractmethod
     def predict(self, z: np.ndarray) -> np.ndarray:

@@ -47,11 +47,7 @@ class _RecurrentEncoder(Encoder):
 
     def __init__(self, config: RecurrentConfig, *, n_features: int, window: int) -> None:
         super().__init__()
-        if n_features <= 0 or window <= 0:
-            raise ValueError(
-                f"{self.name} encoder needs positive n_features and window, "
-                f"got {n_features} and {window}"
-            )
+        self.check_sizes(n_features, window)
         self.config = config
         self.rnn = self.rnn_type(
             n_features,
@@ -119,11 +115,7 @@ class TransformerEncoder(Encoder):
 
     def __init__(self, config: TransformerConfig, *, n_features: int, window: int) -> None:
         super().__init__()
-        if n_features <= 0 or window <= 0:
-            raise ValueError(
-                f"transformer encoder needs positive n_features and window, "
-                f"got {n_features} and {window}"
-            )
+        self.check_sizes(n_features, window)
         if config.d_model % config.heads:
             raise ValueError(
                 f"transformer d_model {config.d_model} is not divisible by heads {config.heads}"

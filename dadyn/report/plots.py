@@ -22,7 +22,7 @@ from sklearn.decomposition import PCA
 from sklearn.preprocessing import StandardScaler
 
 from dadyn.evaluate import COMPONENTS
-from dadyn.models.mmd import median_bandwidth, mmd2
+from dadyn.stats import median_bandwidth, mmd2
 
 UNITS: dict[str, str] = {"vx": "m/s", "vy": "m/s", "wz": "rad/s"}
 

@@ -10,9 +10,9 @@ from dadyn.experiment import MODELS, ExperimentConfig, run_experiment
 from dadyn.models.aligner import Aligner
 from dadyn.models.autoencoder import Autoencoder
 from dadyn.models.cnn import CnnConfig, CnnEncoder
-from dadyn.models.mmd import MmdAligner
 from dadyn.plugin import PluginConfig
 from dadyn.train import TrainConfig, TrainingDivergedError, train_autoencoder
+from dadyn_aligners.mmd import MmdAligner
 
 FAST = TrainConfig(epochs=2, batch_size=128)
 
@@ -33,7 +33,7 @@ def test_alignment_gradient_reaches_the_encoder(toy_data) -> None:
     model = _model(toy_data)
     src, tgt = toy_data.source.splits["train"], toy_data.target.splits["train"]
     idx = torch.arange(64)
-    loss = MmdAligner()(model.encoder(src.x(idx)), model.encoder(tgt.x(idx)))
+    loss = MmdAligner(latent_dim=16)(model.encoder(src.x(idx)), model.encoder(tgt.x(idx)))
     loss.backward()
     grads = [p.grad for p in model.encoder.parameters()]
     assert all(g is not None for g in grads)
@@ -48,9 +48,11 @@ def test_alignment_term_moves_the_latents_together(toy_data) -> None:
     for lam in (0.0, 5.0):
         model = _model(toy_data)
         cfg = TrainConfig(epochs=4, batch_size=128, lambda_align=lam)
-        train_autoencoder(model, MmdAligner(), src, tgt, cfg, seed=0)
+        train_autoencoder(model, MmdAligner(latent_dim=16), src, tgt, cfg, seed=0)
         with torch.no_grad():
-            out[lam] = MmdAligner()(model.encoder(src.x()), model.encoder(tgt.x())).item()
+            out[lam] = MmdAligner(latent_dim=16)(
+                model.encoder(src.x()), model.encoder(tgt.x())
+            ).item()
     assert out[5.0] < 0.5 * out[0.0]
 
 
@@ -78,8 +80,8 @@ class NanAligner(Aligner):
     class Config(PluginConfig):
         pass
 
-    def __init__(self, config=None) -> None:
-        super().__init__()
+    def __init__(self, config=None, *, latent_dim: int) -> None:
+        super().__init__(latent_dim=latent_dim)
 
     def forward(self, z_source, z_target, *, progress=0.0):
         return (z_source.sum() + z_target.sum()) * float("nan")

@@ -45,3 +45,13 @@ def test_errors() -> None:
         LinearProbe().predict(np.zeros((2, 3)))
     with pytest.raises(ValueError, match="needs training and validation samples"):
         LinearProbe().fit(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((2, 3)), np.zeros((2, 3)))
+
+
+def test_stats_hold_the_chosen_alpha() -> None:
+    z, y = _data(60, 0, 0.5)
+    zv, yv = _data(100, 1, 0.5)
+    probe = LinearProbe(LinearProbeConfig(alphas=(1e-3, 1000.0)))
+    assert probe.stats == {}
+    probe.fit(z, y, zv, yv)
+    assert probe.stats == {"alpha": probe.alpha}
+    assert probe.stats["alpha"] == min(probe.val_mse, key=probe.val_mse.get)

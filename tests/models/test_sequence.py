@@ -8,8 +8,6 @@ from pydantic import ValidationError
 
 from dadyn import registry as reg
 from dadyn.data.dataset import TransferDataset, build_dataset
-from dadyn.models.autoencoder import Autoencoder
-from dadyn.models.mmd import MmdAligner
 from dadyn.models.sequence import (
     GruEncoder,
     LstmEncoder,
@@ -18,6 +16,8 @@ from dadyn.models.sequence import (
     sinusoidal_positions,
 )
 from dadyn.train import TrainConfig, encode, train_autoencoder
+from dadyn_aligners.mmd import MmdAligner
+from tests.autoencoders import autoencoder_for
 from tests.method.toy import toy_robot_recordings
 
 SEQUENCE = ("gru", "lstm", "transformer")
@@ -87,20 +87,18 @@ def test_trains_in_the_autoencoder(name: str, toy_data) -> None:
     enc = reg.encoders.create(
         name, {}, n_features=toy_data.n_features, window=toy_data.window.length
     )
-    model = Autoencoder(
-        enc,
-        n_domains=2,
-        window=toy_data.window.length,
-        n_features=toy_data.n_features,
-        action_dim=toy_data.action_dim,
-        hidden=32,
-    )
+    model = autoencoder_for(enc, toy_data, hidden=32)
     idx = torch.arange(128)
     src = toy_data.source.splits["train"].subset(idx)
     tgt = toy_data.target.splits["train"].subset(idx)
     before = {k: v.clone() for k, v in enc.state_dict().items()}
     history = train_autoencoder(
-        model, MmdAligner(), src, tgt, TrainConfig(epochs=3, batch_size=128), seed=0
+        model,
+        MmdAligner(latent_dim=enc.latent_dim),
+        src,
+        tgt,
+        TrainConfig(epochs=3, batch_size=128),
+        seed=0,
     )
     recon = history.losses["recon"]
     assert all(torch.isfinite(torch.tensor(recon))) and recon[-1] < recon[0]

@@ -7,9 +7,9 @@ import pytest
 import torch
 
 from dadyn import registry as reg
-from dadyn.models.coral import CoralAligner, coral_loss
-from dadyn.models.no_align import NoAligner
 from dadyn.testing import check_aligner
+from dadyn_aligners.coral import CoralAligner, coral_loss
+from dadyn_aligners.none import NoAligner
 
 
 def coral_numpy(x: np.ndarray, y: np.ndarray) -> float:
@@ -22,7 +22,7 @@ def test_matches_numpy() -> None:
     rng = np.random.default_rng(0)
     x = rng.normal(size=(40, 6)) @ rng.normal(size=(6, 6))
     y = rng.normal(1.0, 2.0, size=(25, 6))
-    got = CoralAligner()(torch.tensor(x), torch.tensor(y)).item()
+    got = CoralAligner(latent_dim=6)(torch.tensor(x), torch.tensor(y)).item()
     assert got == pytest.approx(coral_numpy(x, y), rel=1e-10)
 
 
@@ -45,7 +45,7 @@ def test_gradient_and_errors() -> None:
 def test_none_is_a_graph_attached_zero() -> None:
     x = torch.randn(16, 4, requires_grad=True)
     y = torch.randn(8, 4, dtype=torch.float32) + 10
-    out = NoAligner()(x, y, progress=0.3)
+    out = NoAligner(latent_dim=4)(x, y, progress=0.3)
     assert out.item() == 0.0 and out.ndim == 0 and out.requires_grad
     out.backward()
     assert torch.equal(x.grad, torch.zeros_like(x))

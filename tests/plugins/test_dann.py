@@ -10,10 +10,10 @@ import torch
 from pydantic import ValidationError
 
 from dadyn import registry as reg
-from dadyn.models.autoencoder import Autoencoder
 from dadyn.models.cnn import CnnConfig, CnnEncoder
 from dadyn.train import TrainConfig, train_autoencoder
-from dadyn_dann import DannAligner, DannConfig, grad_reverse, scheduled_lambda
+from dadyn_aligners.dann import DannAligner, DannConfig, grad_reverse, scheduled_lambda
+from tests.autoencoders import autoencoder_for
 
 
 def _pair(n: int = 256, d: int = 4, shift: float = 3.0, seed: int = 0):
@@ -139,13 +139,7 @@ def test_trainer_trains_the_discriminator_within_progress_0_to_1(toy_data) -> No
     torch.manual_seed(0)
     data = toy_data
     enc = CnnEncoder(CnnConfig(), n_features=data.n_features, window=data.window.length)
-    model = Autoencoder(
-        enc,
-        n_domains=2,
-        window=data.window.length,
-        n_features=data.n_features,
-        action_dim=data.action_dim,
-    )
+    model = autoencoder_for(enc, data)
     dann = DannAligner(latent_dim=enc.latent_dim)
     before = [p.detach().clone() for p in dann.parameters()]
     seen: list[float] = []

@@ -9,7 +9,8 @@ from pydantic import ValidationError
 from scipy import stats
 
 from dadyn import registry as reg
-from dadyn_kl import KlAligner, KlConfig, fit_gaussian, gaussian_kl
+from dadyn.stats import fit_gaussian, gaussian_kl
+from dadyn_aligners.kl import KlAligner, KlConfig
 
 
 def kl_numpy(mp: np.ndarray, cp: np.ndarray, mq: np.ndarray, cq: np.ndarray) -> float:
@@ -39,7 +40,7 @@ def test_matches_numpy_on_np_cov(ridge: float) -> None:
     tx, ty = torch.tensor(x), torch.tensor(y)
     cases = {"symmetric": 0.5 * (st + ts), "source_to_target": st, "target_to_source": ts}
     for direction, want in cases.items():
-        got = KlAligner(KlConfig(ridge=ridge, direction=direction))(tx, ty).item()
+        got = KlAligner(KlConfig(ridge=ridge, direction=direction), latent_dim=5)(tx, ty).item()
         assert got == pytest.approx(want, rel=1e-9)
     assert st != pytest.approx(ts, rel=1e-3)
 
@@ -67,7 +68,7 @@ def test_closed_form_matches_scipy_monte_carlo() -> None:
 def test_zero_for_identical_batches_and_grows_with_shift() -> None:
     g = torch.Generator().manual_seed(0)
     a, b = torch.randn(500, 6, generator=g), torch.randn(500, 6, generator=g)
-    kl = KlAligner()
+    kl = KlAligner(latent_dim=6)
     assert kl(a, a.clone()).item() == pytest.approx(0.0, abs=1e-10)
     values = [kl(a, b + s).item() for s in (0.0, 0.5, 1.0, 2.0)]
     assert values[0] < 0.05
@@ -79,7 +80,7 @@ def test_gradient_reaches_both_batches() -> None:
     g = torch.Generator().manual_seed(1)
     x = torch.randn(64, 4, generator=g, requires_grad=True)
     y = (torch.randn(64, 4, generator=g) * 2 + 1).requires_grad_()
-    KlAligner()(x, y).backward()
+    KlAligner(latent_dim=4)(x, y).backward()
     assert x.grad.abs().sum() > 0 and y.grad.abs().sum() > 0
 
 
@@ -87,14 +88,14 @@ def test_ridge_keeps_a_rank_deficient_batch_finite() -> None:
     g = torch.Generator().manual_seed(2)
     x = torch.randn(4, 16, generator=g)
     y = torch.randn(4, 16, generator=g)
-    assert torch.isfinite(KlAligner()(x, y))
+    assert torch.isfinite(KlAligner(latent_dim=16)(x, y))
 
 
 def test_bad_inputs_and_config() -> None:
     with pytest.raises(ValueError, match="at least 2 samples, got 1"):
-        KlAligner()(torch.zeros(1, 3), torch.zeros(5, 3))
-    with pytest.raises(ValueError, match=r"batches of one D, got \(5, 3\) and \(5, 2\)"):
-        KlAligner()(torch.zeros(5, 3), torch.zeros(5, 2))
+        KlAligner(latent_dim=3)(torch.zeros(1, 3), torch.zeros(5, 3))
+    with pytest.raises(ValueError, match=r"\(n, 3\) batches, got \(5, 3\) and \(5, 2\)"):
+        KlAligner(latent_dim=3)(torch.zeros(5, 3), torch.zeros(5, 2))
     with pytest.raises(ValidationError, match="greater than 0"):
         KlConfig(ridge=0)
     with pytest.raises(ValidationError):
@@ -103,6 +104,6 @@ def test_bad_inputs_and_config() -> None:
 
 def test_registered_through_its_entry_point() -> None:
     info = next(i for i in reg.aligners.infos() if i.name == "kl")
-    assert (info.target, info.source) == ("dadyn_kl:KlAligner", "entry-point")
-    kl = reg.aligners.create("kl", {"ridge": 0.01, "direction": "source_to_target"})
+    assert (info.target, info.source) == ("dadyn_aligners.kl:KlAligner", "entry-point")
+    kl = reg.aligners.create("kl", {"ridge": 0.01, "direction": "source_to_target"}, latent_dim=4)
     assert isinstance(kl, KlAligner) and kl.config.ridge == 0.01

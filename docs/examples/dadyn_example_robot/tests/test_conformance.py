@@ -18,8 +18,7 @@ from dadyn.data.io import write_recording
 from dadyn.data.recording import Recording, RecordingMeta
 from dadyn.data.schema import SENSOR_COLUMNS, fin_columns
 from dadyn.plugin import contract_problems
-from dadyn.robot import Robot
-from dadyn.testing import check_aligner, check_config, check_contract
+from dadyn.testing import check_aligner, check_robot
 
 
 def _recording(recording_id: str, split: str, n: int = 200) -> Recording:
@@ -36,8 +35,7 @@ def _recording(recording_id: str, split: str, n: int = 200) -> Recording:
 
 def test_the_robot_meets_the_plugin_contract() -> None:
     assert contract_problems(SeaBee) == []
-    check_contract(SeaBee, Robot)
-    check_config(SeaBee)
+    check_robot(SeaBee)
     robot = registry.robots.create("seabee")
     assert robot.descriptor() == SEABEE
 

@@ -27,13 +27,14 @@ class MomentAligner(Aligner):
     name = "moments"
     Config = MomentConfig
 
-    def __init__(self, config: MomentConfig | None = None) -> None:
-        super().__init__()
+    def __init__(self, config: MomentConfig | None = None, *, latent_dim: int) -> None:
+        super().__init__(latent_dim=latent_dim)
         self.config = config if config is not None else MomentConfig()
 
     def forward(
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0
     ) -> torch.Tensor:
+        self.check_batches(z_source, z_target)
         mean = (z_source.mean(0) - z_target.mean(0)).pow(2).sum()
         spread = (z_source.std(0) - z_target.std(0)).pow(2).sum()
         self.stats = {"mean_term": mean.item(), "spread_term": spread.item()}

@@ -96,14 +96,7 @@ class DannAligner(Aligner):
     name = "dann"
     Config = DannConfig
 
-    def __init__(self, config: DannConfig | None = None, *, latent_dim: int | None = None) -> None:
-        if latent_dim is None:
-            raise ValueError(
-                "the dann aligner needs the encoder's latent size: build it with "
-                "from_config(config, latent_dim=encoder.latent_dim)"
-            )
-        if latent_dim <= 0:
-            raise ValueError(f"latent_dim must be positive, got {latent_dim}")
+    def __init__(self, config: DannConfig | None = None, *, latent_dim: int) -> None:
         super().__init__(latent_dim=latent_dim)
         self.config = config if config is not None else DannConfig()
         self.discriminator = Discriminator(latent_dim, self.config.hidden)
@@ -122,8 +115,7 @@ class DannAligner(Aligner):
         Each robot's mean BCE counts half, so unequal batch sizes do not bias the
         discriminator towards the larger robot.
         """
-        if z_source.shape[0] == 0 or z_target.shape[0] == 0:
-            raise ValueError("the dann aligner needs at least one sample of each robot")
+        self.check_batches(z_source, z_target)
         logit_s = self.discriminator(z_source)
         logit_t = self.discriminator(z_target)
         bce_s = F.binary_cross_entropy_with_logits(logit_s, torch.ones_like(logit_s))

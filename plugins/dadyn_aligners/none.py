@@ -27,13 +27,12 @@ class NoAligner(Aligner):
     Config = NoAlignConfig
     aligns: ClassVar[bool] = False
 
-    def __init__(
-        self, config: NoAlignConfig | None = None, *, latent_dim: int | None = None
-    ) -> None:
+    def __init__(self, config: NoAlignConfig | None = None, *, latent_dim: int) -> None:
         super().__init__(latent_dim=latent_dim)
         self.config = config if config is not None else NoAlignConfig()
 
     def forward(
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0
     ) -> torch.Tensor:
+        self.check_batches(z_source, z_target)
         return 0.0 * (z_source.sum() + z_target.sum())

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import torch
 
-from dadyn.models.mmd import MmdAligner, MmdConfig, median_bandwidth, mmd2
+from dadyn.stats import median_bandwidth, mmd2
+from dadyn_aligners.mmd import MmdAligner, MmdConfig
 
 
 def mmd2_loop(x: np.ndarray, y: np.ndarray, sigma: float, unbiased: bool) -> float:
@@ -61,7 +62,7 @@ def test_aligner_is_mmd2_at_the_median_bandwidth() -> None:
     x, y = torch.randn(30, 5, generator=g), torch.randn(20, 5, generator=g) + 0.3
     sigma = median_bandwidth(x, y)
     for estimator in ("biased", "unbiased"):
-        aligner = MmdAligner(MmdConfig(estimator=estimator))
+        aligner = MmdAligner(MmdConfig(estimator=estimator), latent_dim=5)
         got = aligner(x, y).item()
         want = mmd2_loop(x.double().numpy(), y.double().numpy(), sigma, estimator == "unbiased")
         assert got == pytest.approx(want, rel=1e-4, abs=1e-7)
@@ -70,7 +71,9 @@ def test_aligner_is_mmd2_at_the_median_bandwidth() -> None:
 
 def test_near_zero_on_one_distribution_and_grows_with_shift() -> None:
     g = torch.Generator().manual_seed(0)
-    aligner = MmdAligner(MmdConfig(bandwidth="fixed", sigma=1.0, estimator="unbiased"))
+    aligner = MmdAligner(
+        MmdConfig(bandwidth="fixed", sigma=1.0, estimator="unbiased"), latent_dim=8
+    )
     a = torch.randn(400, 8, generator=g)
     b = torch.randn(400, 8, generator=g)
     same = aligner(a, b).item()
@@ -86,12 +89,12 @@ def test_gradient_reaches_the_inputs() -> None:
     y = torch.randn(64, 4, generator=g) + 1.0
     for bandwidth in ("median", "fixed", "multi"):
         x.grad = None
-        MmdAligner(MmdConfig(bandwidth=bandwidth))(x, y).backward()
+        MmdAligner(MmdConfig(bandwidth=bandwidth), latent_dim=4)(x, y).backward()
         assert x.grad is not None and x.grad.abs().sum().item() > 0
 
 
 def test_sigma_is_logged() -> None:
-    aligner = MmdAligner(MmdConfig(bandwidth="fixed", sigma=0.7))
+    aligner = MmdAligner(MmdConfig(bandwidth="fixed", sigma=0.7), latent_dim=2)
     aligner(torch.randn(5, 2), torch.randn(5, 2))
     assert aligner.stats == {"sigma": 0.7}
 

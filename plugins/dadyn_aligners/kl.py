@@ -18,34 +18,7 @@ from pydantic import Field
 
 from dadyn.models.aligner import Aligner
 from dadyn.plugin import PluginConfig
-
-
-def fit_gaussian(z: torch.Tensor, ridge: float) -> tuple[torch.Tensor, torch.Tensor]:
-    """Mean (D,) and ridge-regularised sample covariance (D × D) of a batch ``z`` (n × D)."""
-    if z.ndim != 2:
-        raise ValueError(f"expected an (n, D) batch, got shape {tuple(z.shape)}")
-    n, d = z.shape
-    if n < 2:
-        raise ValueError(f"fitting a Gaussian needs at least 2 samples, got {n}")
-    mean = z.mean(dim=0)
-    centred = z - mean
-    cov = centred.T @ centred / (n - 1)
-    return mean, cov + ridge * torch.eye(d, dtype=z.dtype, device=z.device)
-
-
-def gaussian_kl(
-    mean_p: torch.Tensor, cov_p: torch.Tensor, mean_q: torch.Tensor, cov_q: torch.Tensor
-) -> torch.Tensor:
-    """KL(N(mean_p, cov_p) ‖ N(mean_q, cov_q)) in nats; both covariances positive definite."""
-    d = mean_p.shape[0]
-    chol_p = torch.linalg.cholesky(cov_p)
-    chol_q = torch.linalg.cholesky(cov_q)
-    diff = (mean_q - mean_p).unsqueeze(1)
-    trace = torch.cholesky_solve(cov_p, chol_q).diagonal().sum()
-    maha = (diff * torch.cholesky_solve(diff, chol_q)).sum()
-    logdet_p = 2.0 * chol_p.diagonal().log().sum()
-    logdet_q = 2.0 * chol_q.diagonal().log().sum()
-    return 0.5 * (trace + maha - d + logdet_q - logdet_p)
+from dadyn.stats import fit_gaussian, gaussian_kl
 
 
 class KlConfig(PluginConfig):
@@ -71,18 +44,14 @@ class KlAligner(Aligner):
     name = "kl"
     Config = KlConfig
 
-    def __init__(self, config: KlConfig | None = None, *, latent_dim: int | None = None) -> None:
+    def __init__(self, config: KlConfig | None = None, *, latent_dim: int) -> None:
         super().__init__(latent_dim=latent_dim)
         self.config = config if config is not None else KlConfig()
 
     def forward(
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0
     ) -> torch.Tensor:
-        if z_source.ndim != 2 or z_target.ndim != 2 or z_source.shape[1] != z_target.shape[1]:
-            raise ValueError(
-                "the kl aligner needs two (n, D) batches of one D, got "
-                f"{tuple(z_source.shape)} and {tuple(z_target.shape)}"
-            )
+        self.check_batches(z_source, z_target)
         ridge = self.config.ridge
         mean_s, cov_s = fit_gaussian(z_source, ridge)
         mean_t, cov_t = fit_gaussian(z_target, ridge)
