@@ -112,21 +112,23 @@ def mmd2(
     return pooled_mmd2(d2, x.shape[0], sigmas, unbiased=unbiased)
 
 
-def covariance(z: torch.Tensor) -> torch.Tensor:
-    """Sample covariance (D × D, denominator n − 1) of a batch ``z`` (n × D)."""
+def covariance(z: torch.Tensor, mean: torch.Tensor | None = None) -> torch.Tensor:
+    """Sample covariance (D × D, denominator n − 1) of a batch ``z`` (n × D), about ``mean``
+    (the batch mean, computed here when not given)."""
     if z.ndim != 2:
         raise ValueError(f"a covariance needs an (n, D) batch, got shape {tuple(z.shape)}")
     n = z.shape[0]
     if n < 2:
         raise ValueError(f"a covariance needs at least 2 samples, got {n}")
-    centred = z - z.mean(dim=0)
+    centred = z - (z.mean(dim=0) if mean is None else mean)
     return centred.T @ centred / (n - 1)
 
 
 def fit_gaussian(z: torch.Tensor, ridge: float) -> tuple[torch.Tensor, torch.Tensor]:
     """Mean (D,) and ridge-regularised sample covariance (D × D) of a batch ``z`` (n × D)."""
-    cov = covariance(z)
-    return z.mean(dim=0), cov + ridge * torch.eye(z.shape[1], dtype=z.dtype, device=z.device)
+    mean = z.mean(dim=0)
+    cov = covariance(z, mean)
+    return mean, cov + ridge * torch.eye(z.shape[1], dtype=z.dtype, device=z.device)
 
 
 def gaussian_kl(

@@ -17,7 +17,8 @@ class Aligner(Plugin, nn.Module):
 
     What the trainer, ``dadyn compare`` and the conformance checks rely on, all declared here:
 
-    - the constructor is ``(config=None, *, latent_dim: int)``: ``latent_dim=D`` is the
+    - the constructor is ``(config=None, *, latent_dim: int)`` and keeps ``config`` (the
+      defaults when ``None``) as ``self.config``; ``latent_dim=D`` is the
       encoder's latent size, always passed (by the registry's ``create(..., latent_dim=D)``),
       so that an aligner owning parameters, e.g. a domain discriminator, can size them
       before the optimiser is made;
@@ -37,13 +38,16 @@ class Aligner(Plugin, nn.Module):
     lr_scale: ClassVar[float] = 1.0
     aligns: ClassVar[bool] = True
 
-    def __init__(self, *, latent_dim: int) -> None:
+    config: PluginConfig
+
+    def __init__(self, config: PluginConfig | None = None, *, latent_dim: int) -> None:
         nn.Module.__init__(self)
         if isinstance(latent_dim, bool) or not isinstance(latent_dim, int) or latent_dim <= 0:
             raise ValueError(
                 f"the {self.name} aligner needs latent_dim, a positive integer (the encoder's "
                 f"latent size), got {latent_dim!r}"
             )
+        self.config = config if config is not None else self.Config()
         self.latent_dim = latent_dim
         self.stats: dict[str, float] = {}
 

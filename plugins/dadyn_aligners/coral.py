@@ -30,10 +30,7 @@ class CoralAligner(Aligner):
 
     name = "coral"
     Config = CoralConfig
-
-    def __init__(self, config: CoralConfig | None = None, *, latent_dim: int) -> None:
-        super().__init__(latent_dim=latent_dim)
-        self.config = config if config is not None else CoralConfig()
+    config: CoralConfig
 
     def forward(
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0

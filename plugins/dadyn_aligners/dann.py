@@ -95,10 +95,10 @@ class DannAligner(Aligner):
 
     name = "dann"
     Config = DannConfig
+    config: DannConfig
 
     def __init__(self, config: DannConfig | None = None, *, latent_dim: int) -> None:
-        super().__init__(latent_dim=latent_dim)
-        self.config = config if config is not None else DannConfig()
+        super().__init__(config, latent_dim=latent_dim)
         self.discriminator = Discriminator(latent_dim, self.config.hidden)
 
     def reversal_strength(self, progress: float) -> float:

@@ -43,10 +43,7 @@ class KlAligner(Aligner):
 
     name = "kl"
     Config = KlConfig
-
-    def __init__(self, config: KlConfig | None = None, *, latent_dim: int) -> None:
-        super().__init__(latent_dim=latent_dim)
-        self.config = config if config is not None else KlConfig()
+    config: KlConfig
 
     def forward(
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0

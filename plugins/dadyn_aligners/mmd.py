@@ -44,10 +44,7 @@ class MmdAligner(Aligner):
 
     name = "mmd"
     Config = MmdConfig
-
-    def __init__(self, config: MmdConfig | None = None, *, latent_dim: int) -> None:
-        super().__init__(latent_dim=latent_dim)
-        self.config = config if config is not None else MmdConfig()
+    config: MmdConfig
 
     def _bandwidths(self, d2: torch.Tensor) -> list[float]:
         """The σ values for the pooled batch whose squared distances are ``d2``."""

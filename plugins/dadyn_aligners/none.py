@@ -25,11 +25,8 @@ class NoAligner(Aligner):
 
     name = "none"
     Config = NoAlignConfig
+    config: NoAlignConfig
     aligns: ClassVar[bool] = False
-
-    def __init__(self, config: NoAlignConfig | None = None, *, latent_dim: int) -> None:
-        super().__init__(latent_dim=latent_dim)
-        self.config = config if config is not None else NoAlignConfig()
 
     def forward(
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0

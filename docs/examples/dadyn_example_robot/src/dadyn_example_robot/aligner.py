@@ -26,10 +26,7 @@ class MomentAligner(Aligner):
 
     name = "moments"
     Config = MomentConfig
-
-    def __init__(self, config: MomentConfig | None = None, *, latent_dim: int) -> None:
-        super().__init__(latent_dim=latent_dim)
-        self.config = config if config is not None else MomentConfig()
+    config: MomentConfig
 
     def forward(
         self, z_source: torch.Tensor, z_target: torch.Tensor, *, progress: float = 0.0
