@@ -101,3 +101,17 @@ def test_example_in_cli_subprocess(example_installed: Path) -> None:
     assert "ucat" in out and "microcat" in out
     moments = next(ln for ln in out.splitlines() if " moments " in ln)
     assert "dadyn_example_robot.aligner:MomentAligner" in moments
+
+
+def test_the_guide_shows_the_example_as_it_is() -> None:
+    """docs/plugins.md quotes the example's aligner and conformance tests verbatim."""
+    guide = (EXAMPLE.parents[1] / "plugins.md").read_text()
+    aligner = (EXAMPLE / "src" / "dadyn_example_robot" / "aligner.py").read_text()
+    quoted = aligner[aligner.index("class MomentConfig") :]
+    assert quoted in guide
+    tests = (EXAMPLE / "tests" / "test_conformance.py").read_text()
+    for name in ("test_the_robot_meets_the_plugin_contract", "test_the_aligner_conforms"):
+        start = tests.index(f"def {name}")
+        end = tests.find("\ndef ", start + 1)
+        body = tests[start:end].rstrip() if end != -1 else tests[start:].rstrip()
+        assert body in guide, name
