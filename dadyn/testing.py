@@ -504,7 +504,10 @@ def check_probe(
     probe = _build(cls, cfg, seed, kwargs)
     if not isinstance(probe, Probe):
         raise _fail(cls, f"from_config built a {type(probe).__name__}, not a Probe")
-    _check_stats(cls, probe.stats, "construction")
+    try:
+        _check_stats(cls, probe.stats, "construction")
+    except AttributeError as exc:
+        raise _fail(cls, "has no stats: its constructor must call super().__init__()") from exc
     fitted = probe.fit(z, y, z_val, y_val)
     if fitted is not probe:
         raise _fail(cls, f"fit returned {type(fitted).__name__} {fitted!r}, not the probe (self)")

@@ -327,6 +327,20 @@ def test_broken_probes_fail(cls: type, message: str) -> None:
         check_probe(cls)
 
 
+def test_a_probe_that_skips_the_base_constructor_fails() -> None:
+    class NoStats(LinearProbe):
+        name = "nostats"
+
+        def __init__(self, config=None) -> None:
+            self.config = config
+
+    with pytest.raises(
+        AssertionError,
+        match=r"NoStats \('nostats'\): has no stats: its constructor must call super",
+    ):
+        check_probe(NoStats)
+
+
 def test_a_probe_without_the_interface_fails() -> None:
     class Plain:
         name = "plain"

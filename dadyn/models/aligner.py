@@ -18,10 +18,10 @@ class Aligner(Plugin, nn.Module):
     What the trainer, ``dadyn compare`` and the conformance checks rely on, all declared here:
 
     - the constructor is ``(config=None, *, latent_dim: int)`` and keeps ``config`` (the
-      defaults when ``None``) as ``self.config``; ``latent_dim=D`` is the
-      encoder's latent size, always passed (by the registry's ``create(..., latent_dim=D)``),
-      so that an aligner owning parameters, e.g. a domain discriminator, can size them
-      before the optimiser is made;
+      defaults when ``None``) as ``self.config``; ``latent_dim=D`` is the encoder's latent
+      size, always passed (by the registry's ``create(..., latent_dim=D)``), so that an
+      aligner owning parameters, e.g. a domain discriminator, can size them before the
+      optimiser is made;
     - ``forward(z_source, z_target, progress=...)`` returns the scalar loss; it starts with
       :meth:`check_batches`, the one input check;
     - ``stats`` holds the last call's diagnostics (e.g. the kernel bandwidth), logged by the
