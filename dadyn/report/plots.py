@@ -30,7 +30,7 @@ from dadyn.experiment import (
     SOURCE_ONLY,
     TARGET_ONLY,
 )
-from dadyn.models.mmd import median_bandwidth, mmd2
+from dadyn.stats import median_bandwidth, mmd2
 
 UNITS: dict[str, str] = {"vx": "m/s", "vy": "m/s", "wz": "rad/s"}
 

@@ -16,9 +16,9 @@ from dadyn.experiment import (
 )
 from dadyn.models.aligner import Aligner
 from dadyn.models.autoencoder import Autoencoder
-from dadyn.models.mmd import MmdAligner
 from dadyn.plugin import PluginConfig
 from dadyn.train import TrainConfig, TrainingDivergedError, autoencoder_losses, train_autoencoder
+from dadyn_aligners.mmd import MmdAligner
 
 FAST = TrainConfig(epochs=2, batch_size=128)
 
@@ -35,7 +35,7 @@ def _batch(data, n: int = 16) -> tuple[torch.Tensor, ...]:
 def test_loss_terms_match_their_definition(toy_data) -> None:
     """Each term against a direct computation: per-robot decoders, the dynamics target, and
     the weighted total."""
-    model, aligner = _model(toy_data), MmdAligner()
+    model, aligner = _model(toy_data), MmdAligner(latent_dim=16)
     x, x_next, a = _batch(toy_data)
     cfg = TrainConfig(lambda_dyn=0.3, lambda_align=2.0)
     terms = autoencoder_losses(model, aligner, x, x_next, a, 16, cfg)
@@ -58,7 +58,7 @@ def test_dynamics_target_sends_a_gradient_only_when_not_detached(toy_data, detac
     x, x_next, a = _batch(toy_data)
     cfg = TrainConfig(detach_dyn_target=detach)
     x_next.requires_grad_(True)
-    dyn = autoencoder_losses(model, MmdAligner(), x, x_next, a, 16, cfg).dyn
+    dyn = autoencoder_losses(model, MmdAligner(latent_dim=16), x, x_next, a, 16, cfg).dyn
     (grad,) = torch.autograd.grad(dyn, x_next, allow_unused=True)
     assert (grad is None) == detach
 
@@ -67,7 +67,7 @@ def test_alignment_gradient_reaches_the_encoder(toy_data) -> None:
     model = _model(toy_data)
     src, tgt = toy_data.source.splits["train"], toy_data.target.splits["train"]
     idx = torch.arange(64)
-    loss = MmdAligner()(model.encoder(src.x(idx)), model.encoder(tgt.x(idx)))
+    loss = MmdAligner(latent_dim=16)(model.encoder(src.x(idx)), model.encoder(tgt.x(idx)))
     loss.backward()
     grads = [p.grad for p in model.encoder.parameters()]
     assert all(g is not None for g in grads)
@@ -82,9 +82,11 @@ def test_alignment_term_moves_the_latents_together(toy_data) -> None:
     for lam in (0.0, 5.0):
         model = _model(toy_data)
         cfg = TrainConfig(epochs=4, batch_size=128, lambda_align=lam)
-        train_autoencoder(model, MmdAligner(), src, tgt, cfg, seed=0)
+        train_autoencoder(model, MmdAligner(latent_dim=16), src, tgt, cfg, seed=0)
         with torch.no_grad():
-            out[lam] = MmdAligner()(model.encoder(src.x()), model.encoder(tgt.x())).item()
+            out[lam] = MmdAligner(latent_dim=16)(
+                model.encoder(src.x()), model.encoder(tgt.x())
+            ).item()
     assert out[5.0] < 0.5 * out[0.0]
 
 
@@ -112,7 +114,7 @@ class NanAligner(Aligner):
     class Config(PluginConfig):
         pass
 
-    def __init__(self, config=None, *, latent_dim=None) -> None:
+    def __init__(self, config=None, *, latent_dim: int) -> None:
         super().__init__(latent_dim=latent_dim)
 
     def forward(self, z_source, z_target, *, progress=0.0):
