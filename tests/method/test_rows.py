@@ -159,3 +159,21 @@ def test_bad_baseline_encoder_params_are_located() -> None:
 def test_resolving_twice_changes_nothing() -> None:
     once = resolve_config(ExperimentConfig(aligner={"name": "mmd", "params": {"sigma": 2.0}}))
     assert resolve_config(once) == once
+
+
+@pytest.mark.parametrize("name", ["gru", "transformer"])
+def test_naming_another_baseline_encoder_over_the_defaults_starts_from_its_own(name) -> None:
+    """What ``--baseline-encoder NAME`` does: the name laid over the default's dump."""
+    data = ExperimentConfig().model_dump(mode="json")
+    data["baseline_encoder"]["name"] = name
+    cfg = resolve_config(ExperimentConfig.model_validate(data))
+    assert cfg.baseline_encoder.name == name
+    want = registry("encoders").load(name).Config().model_dump(mode="json")
+    assert cfg.baseline_encoder.params == want
+
+
+def test_explicit_cnn_params_are_kept() -> None:
+    cfg = resolve_config(
+        ExperimentConfig(baseline_encoder={"name": "cnn", "params": {"dense": True}})
+    )
+    assert cfg.baseline_encoder.params["dense"] is True
