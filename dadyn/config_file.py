@@ -95,26 +95,72 @@ def build_model(model: type[M], data: dict[str, Any], what: str) -> M:
 
 
 def experiment_config_data(
-    file: Path | None, flags: Mapping[str, object], overrides: Sequence[str] = ()
+    file: Path | None,
+    flags: Mapping[str, object],
+    overrides: Sequence[str] = (),
+    *,
+    cache_dir: Path | None = None,
 ) -> dict[str, Any]:
     """An experiment config as a mapping, not yet validated: the defaults, laid over by the
     config ``file``, then the command's ``flags``, then the ``-o key=value`` overrides.
 
     ``flags`` maps dotted keys (``"train.epochs"``) to the flag's value, ``None`` for a flag
     that was not given. ``dadyn run`` validates the mapping (:func:`experiment_config`);
-    ``dadyn compare`` lays each cell's aligner, encoder and seed over it.
+    ``dadyn compare`` lays each cell's aligner, encoder and seed over it. ``cache_dir``
+    (``--cache-dir``) becomes the ``cache_dir`` parameter of each robot plugin whose config
+    has one (the simulated robots) and that the config does not set itself.
     """
     from dadyn.experiment import ExperimentConfig
 
-    data = deep_merge(
-        ExperimentConfig().model_dump(mode="json"), read_config_file(file) if file else {}
-    )
-    data = apply_overrides(data, [f"{k}={v}" for k, v in flags.items() if v is not None])
-    return apply_overrides(data, list(overrides))
+    given = apply_overrides(read_config_file(file) if file else {}, _flag_items(flags))
+    given = apply_overrides(given, list(overrides))
+    defaults = ExperimentConfig().model_dump(mode="json")
+    data = deep_merge(defaults, given)
+    for key in _renamed_without_params(defaults, given):
+        data[key] = {**data[key], "params": {}}
+    if cache_dir is not None:
+        _set_cache_dir(data, cache_dir)
+    return data
+
+
+def _set_cache_dir(data: dict[str, Any], cache_dir: Path) -> None:
+    from dadyn.registry import registry
+
+    robots = registry("robots")
+    for key in ("source", "target"):
+        comp = data.get(key)
+        if not isinstance(comp, dict) or comp.get("name") not in robots.names():
+            continue
+        params = comp.setdefault("params", {})
+        if "cache_dir" in robots.load(comp["name"]).Config.model_fields:
+            params.setdefault("cache_dir", str(cache_dir))
+
+
+def _flag_items(flags: Mapping[str, object]) -> list[str]:
+    return [f"{k}={v}" for k, v in flags.items() if v is not None]
+
+
+def _renamed_without_params(defaults: dict[str, Any], given: dict[str, Any]) -> list[str]:
+    """The components ``given`` names differently from the defaults without giving params:
+    another plugin starts from its own defaults, not from the default plugin's parameters
+    (``--baseline-encoder gru`` over ``cnn``'s ``dense``)."""
+    return [
+        key
+        for key, comp in given.items()
+        if isinstance(comp, dict)
+        and isinstance(defaults.get(key), dict)
+        and "params" in defaults[key]
+        and "params" not in comp
+        and comp.get("name", defaults[key].get("name")) != defaults[key].get("name")
+    ]
 
 
 def experiment_config(
-    file: Path | None, flags: Mapping[str, object], overrides: Sequence[str] = ()
+    file: Path | None,
+    flags: Mapping[str, object],
+    overrides: Sequence[str] = (),
+    *,
+    cache_dir: Path | None = None,
 ) -> ExperimentConfig:
     """The experiment config of :func:`experiment_config_data`, validated and resolved once
     (:func:`dadyn.experiment.resolve_config`: every plugin's parameters checked, defaults in).
@@ -128,5 +174,5 @@ def experiment_config(
     """
     from dadyn.experiment import ExperimentConfig, resolve_config
 
-    data = experiment_config_data(file, flags, overrides)
+    data = experiment_config_data(file, flags, overrides, cache_dir=cache_dir)
     return resolve_config(build_model(ExperimentConfig, data, "invalid experiment config"))

@@ -194,7 +194,7 @@ class FolderRobot(Robot):
     def descriptor(self) -> RobotDescriptor:
         return self._descriptor
 
-    def recordings(self, cache_dir: Path | None = None) -> list[Recording]:
+    def recordings(self) -> list[Recording]:
         """The folder's recordings, checked against the descriptor, with ``[features]`` added."""
         from dadyn.data.io import read_recording_folder
 

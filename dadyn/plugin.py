@@ -8,7 +8,6 @@ anything and the experiment config can report errors like ``aligner.params.sigma
 
 from __future__ import annotations
 
-import inspect
 from abc import ABCMeta
 from typing import Any, ClassVar, Self
 
@@ -73,21 +72,3 @@ def contract_problems(cls: object) -> list[str]:
     if abstract:
         problems.append(f"leaves abstract methods unimplemented: {', '.join(abstract)}")
     return problems
-
-
-def accepts_kwarg(cls: type, name: str) -> bool:
-    """Whether ``cls.from_config(config, **{name: ...})`` is accepted: by the signature of
-    ``from_config`` where the class overrides it, else of the constructor it calls."""
-    from_config = getattr(cls, "from_config", None)
-    own = getattr(from_config, "__func__", None) is not Plugin.from_config.__func__
-    try:
-        target = from_config if own and callable(from_config) else cls.__init__
-        params = inspect.signature(target).parameters.values()
-    except (TypeError, ValueError):
-        return False
-    return any(p.name == name or p.kind is inspect.Parameter.VAR_KEYWORD for p in params)
-
-
-def build_kwargs(cls: type, **available: Any) -> dict[str, Any]:
-    """The subset of ``available`` (e.g. ``latent_dim``) that the constructor accepts."""
-    return {k: v for k, v in available.items() if accepts_kwarg(cls, k)}

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 from abc import abstractmethod
-from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Literal, Self
 
 import numpy as np
@@ -207,8 +206,11 @@ class Robot(Plugin):
         """The robot's body, fins and sensors."""
 
     @abstractmethod
-    def recordings(self, cache_dir: Path | None = None) -> list[Recording]:
-        """The robot's canonical recordings, each with its split hint."""
+    def recordings(self) -> list[Recording]:
+        """The robot's canonical recordings, each with its split hint.
+
+        Where they come from (a folder, a simulator and its cache) is the plugin's own
+        config, so the core asks for them with no arguments."""
 
 
 def deg(x: float) -> float:

@@ -60,3 +60,35 @@ def test_bad_configs_are_located() -> None:
         ConfigFileError, match=re.escape("override 'train.epochs' is not of the form key=value")
     ):
         experiment_config_data(None, {}, ["train.epochs"])
+
+
+def test_another_plugin_starts_from_its_own_parameters(tmp_path: Path) -> None:
+    gru = registry("encoders").load("gru").Config().model_dump(mode="json")
+    cfg = experiment_config(None, {"baseline_encoder.name": "gru"})
+    assert cfg.baseline_encoder.params == gru
+    file = tmp_path / "exp.toml"
+    file.write_text('[baseline_encoder]\nname = "gru"\n')
+    assert experiment_config(file, {}).baseline_encoder.params == gru
+    assert (
+        experiment_config(None, {"baseline_encoder.name": "cnn"}).baseline_encoder.params["dense"]
+        is False
+    )
+    with pytest.raises(PluginConfigError, match=r"baseline_encoder\.params\.dense"):
+        experiment_config(
+            None, {"baseline_encoder.name": "gru"}, ["baseline_encoder.params.dense=false"]
+        )
+
+
+def test_cache_dir_goes_to_each_simulated_robot_unless_set(tmp_path: Path) -> None:
+    data = experiment_config_data(
+        None, {}, [f"target.params.cache_dir={tmp_path / 'own'}"], cache_dir=tmp_path
+    )
+    assert data["source"]["params"]["cache_dir"] == str(tmp_path)
+    assert data["target"]["params"]["cache_dir"] == str(tmp_path / "own")
+    folder = {"source.name": str(tmp_path / "not-a-plugin")}
+    assert (
+        "cache_dir"
+        not in experiment_config_data(None, folder, cache_dir=tmp_path)["source"]["params"]
+    )
+    cfg = experiment_config(None, {}, cache_dir=tmp_path)
+    assert Path(cfg.source.params["cache_dir"]) == tmp_path

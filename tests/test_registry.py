@@ -30,7 +30,7 @@ class Tiny(Robot):
         self.config = config
     def descriptor(self):
         raise NotImplementedError
-    def recordings(self, cache_dir: Path | None = None):
+    def recordings(self):
         return []
 """
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path
 
 import pytest
 from pydantic import ValidationError
@@ -158,7 +157,7 @@ class _LogOnly(Robot):
     def descriptor(self) -> RobotDescriptor:
         return UCAT_DESCRIPTOR
 
-    def recordings(self, cache_dir: Path | None = None) -> list[Recording]:
+    def recordings(self) -> list[Recording]:
         return []
 
 

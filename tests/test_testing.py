@@ -372,7 +372,7 @@ class _Robot(Robot):
     def descriptor(self) -> RobotDescriptor:
         return UCAT_DESCRIPTOR
 
-    def recordings(self, cache_dir=None):
+    def recordings(self):
         raise AssertionError("check_robot must not load recordings")
 
 

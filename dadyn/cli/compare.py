@@ -198,7 +198,7 @@ def compare(
     base_items, aligner_items, encoder_items = _split_overrides(list(override or []))
     flags = {"source.name": source, "target.name": target, "train.epochs": epochs}
     grid = CompareGrid(
-        base=experiment_config_data(config, flags, base_items),
+        base=experiment_config_data(config, flags, base_items, cache_dir=cache_dir),
         aligners=aligner_names,
         encoders=encoder_names,
         seeds=n_seeds,
@@ -210,7 +210,7 @@ def compare(
     first = cells[0].config
     folder = out or Path("runs") / f"compare-{first.source.name}-to-{first.target.name}"
     with RichReporter(console, quiet=quiet) as reporter:
-        result = run_compare(cells, folder, workers=workers, cache_dir=cache_dir, reporter=reporter)
+        result = run_compare(cells, folder, workers=workers, reporter=reporter)
     _print_result(result, folder)
     if result.errors:
         raise typer.Exit(1)

@@ -16,7 +16,11 @@ ConfigOpt = Annotated[
     Path | None, typer.Option("--config", help="Experiment config (TOML, JSON or YAML).")
 ]
 CacheOpt = Annotated[
-    Path | None, typer.Option(help="Simulated-data cache (default ~/.cache/dadyn).")
+    Path | None,
+    typer.Option(
+        help="Simulated-data cache of the simulated robots (default $DADYN_CACHE_DIR/sim, "
+        "else ~/.cache/dadyn/sim); the same as -o source.params.cache_dir=... for each."
+    ),
 ]
 QuietOpt = Annotated[bool, typer.Option(help="No progress bars.")]
 SourceOpt = Annotated[str | None, typer.Option(help="Source robot (default ucat).")]
@@ -80,11 +84,11 @@ def run(
         "train.epochs": epochs,
         "seed": seed,
     }
-    cfg = experiment_config(config, flags, override or [])
+    cfg = experiment_config(config, flags, override or [], cache_dir=cache_dir)
     run_dir, src_label, tgt_label = _run_dir(cfg, out, force)
     started = time.perf_counter()
     with RichReporter(console, quiet=quiet) as reporter:
-        results = run_experiment(cfg, cache_dir=cache_dir, reporter=reporter)
+        results = run_experiment(cfg, reporter=reporter)
     wall = time.perf_counter() - started
     write_run(results, run_dir, force=force, wall_time=wall)
     console.print(

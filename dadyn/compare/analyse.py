@@ -18,12 +18,9 @@ import pandas as pd
 
 from dadyn.compare.plan import FULL, Cell, cell_dir
 from dadyn.evaluate import METRIC_COLUMNS
-from dadyn.experiment import MODELS
+from dadyn.experiment import MODELS, ZERO_SHOT
 from dadyn.progress import NullReporter, Reporter
 from dadyn.registry import registry
-
-ZERO_SHOT = "AE source head"
-"""The Table I row that ranks the combinations: the probe fitted on source labels only."""
 
 CRITERION = (
     f"lowest mean RMSE vx on the zero-shot row ({ZERO_SHOT}: the probe fitted on source labels "

@@ -73,24 +73,22 @@ def _data_key(config: ExperimentConfig) -> str:
 def _run_cell(
     config_json: dict[str, Any],
     folder: str,
-    cache_dir: str | None,
     datasets: dict[str, TransferDataset] | None = None,
 ) -> float:
     """Run one cell into ``folder`` (overwriting it); returns its wall time in seconds."""
     config = ExperimentConfig.model_validate(config_json)
     datasets = _WORKER_DATA if datasets is None else datasets
-    cache = Path(cache_dir) if cache_dir else None
     key = _data_key(config)
     if key not in datasets:
-        datasets[key] = load_dataset(config, cache)
+        datasets[key] = load_dataset(config)
     started = time.perf_counter()
-    results = run_experiment(config, data=datasets[key], cache_dir=cache)
+    results = run_experiment(config, data=datasets[key])
     wall = time.perf_counter() - started
     write_run(results, Path(folder), force=True, wall_time=wall)
     return wall
 
 
-def _load_datasets(cells: Sequence[Cell], cache_dir: Path | None) -> dict[str, TransferDataset]:
+def _load_datasets(cells: Sequence[Cell]) -> dict[str, TransferDataset]:
     """Each data config's dataset, loaded once before any cell runs: a bad data folder fails
     here, once, and a simulated dataset is cached before worker processes look for it."""
     datasets: dict[str, TransferDataset] = {}
@@ -98,7 +96,7 @@ def _load_datasets(cells: Sequence[Cell], cache_dir: Path | None) -> dict[str, T
         key = _data_key(cell.config)
         if key not in datasets:
             try:
-                datasets[key] = load_dataset(cell.config, cache_dir)
+                datasets[key] = load_dataset(cell.config)
             except Exception as exc:
                 raise CompareError(
                     f"cannot load the robots' recordings: {type(exc).__name__}: {exc}"
@@ -114,17 +112,15 @@ def _run_cells(
     todo: Sequence[Cell],
     out: Path,
     n_workers: int,
-    cache_dir: Path | None,
     datasets: dict[str, TransferDataset],
     done: Callable[[Cell, BaseException | None], None],
 ) -> None:
     """Run ``todo`` (in this process, on ``datasets``, for one worker; else in a spawned
     process pool), calling ``done(cell, error or None)`` as each cell ends."""
-    cache = str(cache_dir) if cache_dir is not None else None
     if n_workers <= 1:
         for cell in todo:
             try:
-                _run_cell(cell.config_json(), str(cell_dir(out, cell)), cache, datasets)
+                _run_cell(cell.config_json(), str(cell_dir(out, cell)), datasets)
             except Exception as exc:
                 done(cell, exc)
             else:
@@ -137,7 +133,7 @@ def _run_cells(
         initargs=(1,),
     ) as pool:
         futures: dict[Future[float], Cell] = {
-            pool.submit(_run_cell, c.config_json(), str(cell_dir(out, c)), cache): c for c in todo
+            pool.submit(_run_cell, c.config_json(), str(cell_dir(out, c))): c for c in todo
         }
         for future in as_completed(futures):
             done(futures[future], future.exception())
@@ -165,7 +161,6 @@ def run_compare(
     out: Path,
     *,
     workers: int | None = None,
-    cache_dir: Path | None = None,
     reporter: Reporter | None = None,
 ) -> CompareResult:
     """Run the unfinished cells, then write the table, plot and divergences.
@@ -179,8 +174,6 @@ def run_compare(
     workers
         Processes running cells at once (default: one per CPU core, at most one per cell);
         1 runs them in this process.
-    cache_dir
-        The simulated-data cache.
     reporter
         Receives a ``cells`` stage (one unit per cell run) and a ``divergence`` stage.
 
@@ -212,9 +205,9 @@ def run_compare(
             reporter.advance("cells", _zero_shot_rmse(out, cell))
 
     n_workers = min(len(todo), workers or os.cpu_count() or 1)
-    datasets = _load_datasets(todo, cache_dir)
+    datasets = _load_datasets(todo)
     reporter.start("cells", len(todo))
-    _run_cells(todo, out, n_workers, cache_dir, datasets, done)
+    _run_cells(todo, out, n_workers, datasets, done)
     reporter.end("cells")
 
     finished = [c for c in cells if status[c.key] != "failed" and is_finished(out, c)]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, ConfigDict, Field
 
 from dadyn.data.windows import WindowConfig
 from dadyn.folder_robot import validate_robot_params
@@ -51,20 +51,6 @@ class ExperimentConfig(BaseModel):
         "(dadyn.data.label_scale), rescaled for the target from its commands alone",
     )
     seed: int = 0
-
-    @field_validator("baseline_encoder", mode="before")
-    @classmethod
-    def _other_encoder_drops_the_papers_params(cls, value: Any) -> Any:
-        """Another encoder named over the defaults (``--baseline-encoder gru``,
-        ``-o baseline_encoder.name=gru``) starts from its own defaults: the default's
-        ``dense=False`` is a ``cnn`` parameter."""
-        if (
-            isinstance(value, dict)
-            and value.get("name") != PAPER_REGRESSOR.name
-            and value.get("params") == PAPER_REGRESSOR.params
-        ):
-            return {**value, "params": {}}
-        return value
 
 
 _GROUPS = {

@@ -5,7 +5,6 @@ from __future__ import annotations
 import random
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -81,7 +80,7 @@ def _embeddings(
     return out
 
 
-def load_dataset(config: ExperimentConfig, cache_dir: Path | None = None) -> TransferDataset:
+def load_dataset(config: ExperimentConfig) -> TransferDataset:
     """Both robots' recordings (simulated or read), split, scaled and windowed.
 
     A robot is a plugin name or a data-folder robot's path (:mod:`dadyn.folder_robot`), which
@@ -96,7 +95,7 @@ def load_dataset(config: ExperimentConfig, cache_dir: Path | None = None) -> Tra
     tgt_name = robot_label(config.target.name, tgt)
     if src_name == tgt_name:
         src_name, tgt_name = config.source.name, config.target.name
-    src_recs, tgt_recs = src.recordings(cache_dir), tgt.recordings(cache_dir)
+    src_recs, tgt_recs = src.recordings(), tgt.recordings()
     check_feature_sets(
         src_recs,
         tgt_recs,
@@ -169,7 +168,6 @@ def run_experiment(
     config: ExperimentConfig,
     *,
     data: TransferDataset | None = None,
-    cache_dir: Path | None = None,
     reporter: Reporter | None = None,
     rows: Sequence[RowSpec] = PAPER_ROWS,
 ) -> Results:
@@ -183,7 +181,7 @@ def run_experiment(
     config = resolve_config(config)
     seed_everything(config.seed)
     if data is None:
-        data = load_dataset(config, cache_dir)
+        data = load_dataset(config)
     test = data.target.splits["test"]
     scale_src, scale_tgt = label_scales(config, data)
     ctx = RowContext(

@@ -22,6 +22,11 @@ class SimulatedRobotConfig(PluginConfig):
     )
     seed: int = Field(default=0, description="simulator seed of the default dataset")
     minutes: float = Field(default=20.0, gt=0, description="minutes of training data")
+    cache_dir: Path | None = Field(
+        default=None,
+        description="folder of the simulated-dataset cache (default $DADYN_CACHE_DIR/sim, "
+        "else ~/.cache/dadyn/sim)",
+    )
 
 
 class SimulatedRobot(Robot):
@@ -36,7 +41,7 @@ class SimulatedRobot(Robot):
     def hydrodynamics(self) -> HydroParams:
         """Per-robot hydrodynamic parameters, each documented with its source tag."""
 
-    def recordings(self, cache_dir: Path | None = None) -> list[Recording]:
+    def recordings(self) -> list[Recording]:
         """Recordings from ``data_dir`` when set, else the (cached) simulated default dataset."""
         if self.config.data_dir is not None:
             from dadyn.data.io import read_recording_folder
@@ -49,7 +54,7 @@ class SimulatedRobot(Robot):
             self.hydrodynamics(),
             seed=self.config.seed,
             minutes=self.config.minutes,
-            cache_dir=cache_dir,
+            cache_dir=self.config.cache_dir,
         )
 
 

@@ -8,6 +8,7 @@ import pytest
 import torch
 from torch.nn import functional as F
 
+from dadyn.config_file import experiment_config
 from dadyn.experiment import (
     AE_JOINT_HEAD,
     AE_SOURCE_HEAD,
@@ -163,10 +164,8 @@ def test_resolving_twice_changes_nothing() -> None:
 
 @pytest.mark.parametrize("name", ["gru", "transformer"])
 def test_naming_another_baseline_encoder_over_the_defaults_starts_from_its_own(name) -> None:
-    """What ``--baseline-encoder NAME`` does: the name laid over the default's dump."""
-    data = ExperimentConfig().model_dump(mode="json")
-    data["baseline_encoder"]["name"] = name
-    cfg = resolve_config(ExperimentConfig.model_validate(data))
+    """What ``--baseline-encoder NAME`` does: the flag laid over the defaults."""
+    cfg = experiment_config(None, {"baseline_encoder.name": name})
     assert cfg.baseline_encoder.name == name
     want = registry("encoders").load(name).Config().model_dump(mode="json")
     assert cfg.baseline_encoder.params == want

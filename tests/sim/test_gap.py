@@ -59,13 +59,14 @@ def test_the_two_robots_differ_more_than_two_runs_of_one() -> None:
 def test_a_simulated_robot_plugin_gives_its_cached_recordings(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The plugin path: ``MicroCat.recordings(cache_dir)`` → ``default_dataset``."""
+    """The plugin path: ``MicroCat.recordings()`` → ``default_dataset`` in its ``cache_dir``."""
     from dadyn.sim import dataset as ds
     from dadyn_microcat import MicroCat
 
     monkeypatch.setattr(ds, "VAL_MINUTES", 0.1)
     monkeypatch.setattr(ds, "TEST_MINUTES", 0.1)
-    robot = MicroCat(SimulatedRobotConfig(minutes=0.1, seed=4))
-    recs = robot.recordings(cache_dir=tmp_path)
+    robot = MicroCat(SimulatedRobotConfig(minutes=0.1, seed=4, cache_dir=tmp_path))
+    recs = robot.recordings()
     assert sorted(r.meta.split for r in recs) == ["test", "test", "test", "train", "val"]
     assert all(r.meta.provenance["simulator"] == "dadyn.sim" for r in recs)
+    assert len(list(tmp_path.glob("microcat-*"))) == 1

@@ -82,7 +82,7 @@ class SeaBee(Robot):
     def descriptor(self) -> RobotDescriptor:
         return SEABEE
 
-    def recordings(self, cache_dir: Path | None = None) -> list[Recording]:
+    def recordings(self) -> list[Recording]:
         if self.config.data_dir is None:
             raise ValueError(
                 "robot 'seabee' reads its recordings from a folder: set robot.params.data_dir"
