@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.dadyn-installed
 
-.PHONY: install run test lint format bench
+.PHONY: install run test test-fast lint format bench
 
 # The CPU wheel goes first: the pin in pyproject.toml then admits nothing newer (no CUDA build).
 $(STAMP): pyproject.toml
@@ -24,6 +24,11 @@ test: install
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/pytest -q
+
+# The edit loop: everything but the tests marked slow (end-to-end runs, process pools,
+# Monte-Carlo checks). CI runs `make test`, which runs them all.
+test-fast: install
+	$(BIN)/pytest -q -m "not slow"
 
 lint: install
 	$(BIN)/ruff check .

@@ -82,6 +82,7 @@ def test_the_conformance_check_catches_a_broken_aligner(example_installed: Path)
         check_aligner(Detached)
 
 
+@pytest.mark.slow
 def test_example_in_cli_subprocess(example_installed: Path) -> None:
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(

@@ -153,6 +153,7 @@ def _import_lab(root: Path, robot: str, mapping: str, n_fins: int) -> None:
         assert res.exit_code == 0, res.output
 
 
+@pytest.mark.slow
 def test_dadyn_run_on_two_robot_folders(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(tmp_path)
     _robot_folder(tmp_path / "labs", "bigbot")

@@ -14,6 +14,7 @@ from dadyn.evaluate import METRIC_COLUMNS
 from dadyn.experiment import MODELS
 
 
+@pytest.mark.slow
 def test_table_is_mean_and_std_of_the_cells(compared) -> None:
     out, _ = compared
     table = pd.read_csv(out / "compare.csv")
@@ -36,6 +37,7 @@ def test_table_is_mean_and_std_of_the_cells(compared) -> None:
     assert f"{first['rmse_vx_mean']:.4f} ± {first['rmse_vx_std']:.4f}" in md
 
 
+@pytest.mark.slow
 def test_best_combination(compared) -> None:
     out, stdout = compared
     table = pd.read_csv(out / "compare.csv")
@@ -89,6 +91,7 @@ def test_best_combination_with_one_seed_or_only_ablations() -> None:
     assert best_line(None) == "no finished combination to rank"
 
 
+@pytest.mark.slow
 def test_divergence_against_none(compared) -> None:
     out, _ = compared
     div = pd.read_csv(out / "divergence.csv")

@@ -26,6 +26,7 @@ def _cli_grid(data_dirs) -> CompareGrid:
     return CompareGrid(base=base, aligners=("mmd", "none"), seeds=2)
 
 
+@pytest.mark.slow
 def test_cells_and_outputs(compared) -> None:
     out, stdout = compared
     assert sorted(p.name for p in (out / "cells").iterdir()) == KEYS
@@ -42,6 +43,7 @@ def test_cells_and_outputs(compared) -> None:
     assert "cells: 4 run, 0 rerun (config changed or incomplete), 0 skipped" in stdout
 
 
+@pytest.mark.slow
 def test_second_run_skips_and_a_stale_cell_is_rerun(compared, data_dirs) -> None:
     out, _ = compared
     mtimes = {k: (out / "cells" / k / "results.json").stat().st_mtime_ns for k in KEYS}
@@ -72,6 +74,7 @@ def test_second_run_skips_and_a_stale_cell_is_rerun(compared, data_dirs) -> None
     }
 
 
+@pytest.mark.slow
 def test_run_compare_takes_the_planned_cells(compared, data_dirs) -> None:
     out, _ = compared
     cells = plan(_cli_grid(data_dirs))
@@ -111,6 +114,7 @@ def test_run_compare_refuses_a_bad_cell_list(data_dirs, tmp_path: Path) -> None:
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_two_workers_match_one(compared, data_dirs, tmp_path: Path) -> None:
     if (os.cpu_count() or 1) < 2:
         pytest.skip("needs two cores")

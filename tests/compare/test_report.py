@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from dadyn.compare import CRITERION, FULL, ZERO_SHOT, Cell, best_combination, best_line
 from dadyn.compare.analyse import DIVERGENCE_COLUMNS
@@ -74,6 +75,7 @@ def test_plot_is_png_and_svg() -> None:
     assert b"<svg" in images["svg"][:500] and ZERO_SHOT.encode() in images["svg"]
 
 
+@pytest.mark.slow
 def test_report_module_imports_first() -> None:
     """``dadyn.report.compare`` imports the analysis, whose package imports the report back:
     it must import first in a fresh interpreter (the other order every test here takes)."""

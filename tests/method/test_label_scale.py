@@ -51,6 +51,7 @@ def test_fin_tip_needs_fin_lengths(toy_data) -> None:
         label_scales(cfg, toy_data)
 
 
+@pytest.mark.slow
 def test_target_predictions_come_back_in_si(toy_recordings) -> None:
     """Dividing the target's labels by one constant and multiplying the predictions back leaves
     the target-only baseline unchanged (its labels are standardised anyway), so its scores must

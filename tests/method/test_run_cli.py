@@ -45,6 +45,7 @@ def _args(data_dirs, out: Path, *extra: str) -> list[str]:
     ]  # fmt: skip
 
 
+@pytest.mark.slow
 def test_run_writes_the_run_folder(data_dirs, tmp_path: Path) -> None:
     out = tmp_path / "run"
     res = runner.invoke(app, _args(data_dirs, out), env={"COLUMNS": "200"})

@@ -90,6 +90,7 @@ def test_alignment_term_moves_the_latents_together(toy_data) -> None:
     assert out[5.0] < 0.5 * out[0.0]
 
 
+@pytest.mark.slow
 def test_same_seed_same_result(toy_data) -> None:
     cfg = ExperimentConfig(train=FAST, seed=3)
     a = run_experiment(cfg, data=toy_data)

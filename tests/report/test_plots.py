@@ -46,6 +46,7 @@ def panels(run: SavedRun) -> list[AlignmentPanel]:
     return alignment_panels(run.embeddings)
 
 
+@pytest.mark.slow
 def test_every_window_is_drawn_unless_there_are_too_many(run: SavedRun, panels) -> None:
     emb = run.embeddings
     n_src, n_tgt = len(emb["inputs_source"]), len(emb["inputs_target"])
@@ -61,6 +62,7 @@ def test_every_window_is_drawn_unless_there_are_too_many(run: SavedRun, panels) 
     assert np.array_equal(few[0].index_source, few[1].index_source)
 
 
+@pytest.mark.slow
 def test_pca_and_mmd_match_an_independent_computation(run: SavedRun) -> None:
     emb = run.embeddings
     before, after = alignment_panels(emb, max_points=300)
@@ -81,6 +83,7 @@ def test_pca_and_mmd_match_an_independent_computation(run: SavedRun) -> None:
         assert panel.mmd2 == pytest.approx(want, rel=1e-6, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_alignment_figure_shows_the_panel_numbers(panels) -> None:
     fig = plot_alignment(panels, source_name="ucat", target_name="microcat")
     axes = fig.axes
@@ -110,6 +113,7 @@ def test_moving_average_is_a_centred_mean_over_seconds() -> None:
         moving_average(t, y, 0.0)
 
 
+@pytest.mark.slow
 def test_prediction_figure_draws_truth_raw_and_smoothed(run: SavedRun, truth) -> None:
     rid = run.recordings[0]
     t = run.time(rid)
@@ -158,6 +162,7 @@ def test_training_curves_use_log_scale_only_where_positive() -> None:
     assert [ln.get_ydata().tolist() for ln in diag.get_lines()] == [[2.0, 2.5, 3.0]]
 
 
+@pytest.mark.slow
 def test_error_bars_are_the_table(run: SavedRun) -> None:
     fig = plot_errors(run.table)
     assert len(fig.axes) == len(COMPONENTS)
@@ -169,6 +174,7 @@ def test_error_bars_are_the_table(run: SavedRun) -> None:
         assert [t.get_text() for t in ax.get_xticklabels()] == list(run.table["model"])
 
 
+@pytest.mark.slow
 def test_the_saved_table_is_the_run_table(run: SavedRun, toy_results) -> None:
     pd.testing.assert_frame_equal(run.table, toy_results.table, check_dtype=False)
     for model, recs in toy_results.predictions.items():

@@ -30,6 +30,9 @@ from dadyn.report.saved import REQUIRED_FILES, RunFolderError, load_run
 from dadyn.report.tables import markdown_table
 from dadyn.train import TrainConfig
 
+pytestmark = pytest.mark.slow
+"""Every test here renders a run trained by the session fixtures, or trains one."""
+
 runner = CliRunner()
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

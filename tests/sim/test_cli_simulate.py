@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from dadyn.cli import app
@@ -13,6 +14,7 @@ from dadyn_microcat import MICROCAT_DESCRIPTOR
 runner = CliRunner()
 
 
+@pytest.mark.slow
 def test_simulate_writes_train_val_test(tmp_path: Path) -> None:
     out = tmp_path / "mc"
     args = ["simulate", "microcat", "--minutes", "0.5", "--seed", "3", "--out", str(out)]

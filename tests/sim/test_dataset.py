@@ -68,6 +68,7 @@ def test_simulate_dataset_writes_canonical_recordings(tmp_path: Path, short: Non
     )
 
 
+@pytest.mark.slow
 def test_parallel_workers_give_the_serial_result(tmp_path: Path) -> None:
     descriptor, hydro = MICRO
     a = ds.simulate_dataset(

@@ -33,6 +33,7 @@ def test_ks_is_zero_for_the_same_sample_and_large_for_a_shift() -> None:
     assert shifted.set_index("feature")["ks"]["pressure"] == 0.0
 
 
+@pytest.mark.slow
 def test_the_two_robots_differ_more_than_two_runs_of_one() -> None:
     recs = {}
     for k, (name, (descriptor, hydro)) in enumerate(sorted(ROBOTS.items())):

@@ -18,6 +18,7 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1])
 def test_label_noise_is_below_30_percent_of_the_paper_rmse(
     robot: tuple[RobotDescriptor, HydroParams], seed: int

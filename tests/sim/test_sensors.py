@@ -87,6 +87,7 @@ def test_attitude_estimate_error_has_the_stated_size(
     assert np.std(imu.pitch + 0.1) == pytest.approx(spec.attitude_noise, rel=0.1)
 
 
+@pytest.mark.slow
 def test_without_magnetometer_the_heading_drifts() -> None:
     """Micro-CAT integrates its residual gyro bias (several °/min); U-CAT's magnetometer-aided
     heading only random-walks."""
