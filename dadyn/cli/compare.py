@@ -127,10 +127,42 @@ def _divergence_table(result: CompareResult) -> Table:
     return div
 
 
+def _paired_table(result: CompareResult) -> Table:
+    """The zero-shot row's paired RMSE differences from the reference."""
+    from rich.text import Text
+
+    from dadyn.compare import ZERO_SHOT
+    from dadyn.report.compare import paired_text
+
+    rows = result.paired[result.paired["model"] == ZERO_SHOT]
+    reference = str(rows["reference"].iloc[0])
+    table = Table(
+        title=f"{ZERO_SHOT}: paired RMSE difference from {reference} over seeds × test "
+        "recordings, mean [95 % CI], Wilcoxon p (bold: significant)"
+    )
+    for col in ("aligner", "encoder", "variant", "pairs", "RMSE vx", "RMSE vy", "RMSE wz"):
+        table.add_column(
+            col, justify="left" if col in ("aligner", "encoder", "variant") else "right"
+        )
+    for (a, e, v), g in rows.groupby(["aligner", "encoder", "variant"], sort=False):
+        by_metric = {r["metric"]: r for r in g.to_dict("records")}
+        cells = [by_metric[f"rmse_{c}"] for c in ("vx", "vy", "wz")]
+        table.add_row(
+            a,
+            e,
+            v,
+            str(int(g["n_pairs"].min())),
+            *(Text(paired_text(r), style="bold" if r["significant"] else "") for r in cells),
+        )
+    return table
+
+
 def _print_result(result: CompareResult, folder: Path) -> None:
-    from dadyn.compare import best_line
+    from dadyn.compare import ZERO_SHOT, best_line
 
     console.print(_rmse_table(result))
+    if (result.paired["model"] == ZERO_SHOT).any():
+        console.print(_paired_table(result))
     if not result.divergence.empty:
         console.print(_divergence_table(result))
     console.print(best_line(result.best), soft_wrap=True)
@@ -179,10 +211,18 @@ def compare(
     workers: Annotated[
         int | None, typer.Option(help="Cells run at once (default: one per CPU core).")
     ] = None,
+    reference: Annotated[
+        str | None,
+        typer.Option(
+            help="The aligner the others are compared against, paired over seeds × test "
+            "recordings (default: none, when compared)."
+        ),
+    ] = None,
     cache_dir: CacheOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
-    """Compare aligners × encoders over seeds: a table, a plot and each aligner's divergence.
+    """Compare aligners × encoders over seeds: a table, a plot, paired differences from a
+    reference aligner and each aligner's divergence.
 
     Finished cells (same resolved config) are skipped on a rerun; changed ones are rerun.
     """
@@ -205,12 +245,15 @@ def compare(
         ablations=ablation_names,
         aligner_params=_params(aligner_items),
         encoder_params=_params(encoder_items),
+        reference=reference,
     )
     cells = plan(grid)
     first = cells[0].config
     folder = out or Path("runs") / f"compare-{first.source.name}-to-{first.target.name}"
     with RichReporter(console, quiet=quiet) as reporter:
-        result = run_compare(cells, folder, workers=workers, reporter=reporter)
+        result = run_compare(
+            cells, folder, workers=workers, reporter=reporter, reference=grid.reference
+        )
     _print_result(result, folder)
     if result.errors:
         raise typer.Exit(1)

@@ -1,5 +1,14 @@
-"""Analysing finished cells: the mean ± std table over seeds, the best combination and each
-aligner's divergence between the robots' test latents.
+"""Analysing finished cells: the mean ± std table over seeds, the paired differences against a
+reference aligner, the best combination and each aligner's divergence between the robots'
+test latents.
+
+The paired differences pair each cell's score on each target test recording with the
+reference aligner's cell of the same encoder, variant and seed on the same recording: the
+pairs share the seed (data split, initial weights) and the recording, so the difference
+isolates the compared aligner. Over those seeds × recordings pairs, the mean difference gets a
+seeded percentile bootstrap 95 % CI (:func:`scipy.stats.bootstrap`) and a two-sided Wilcoxon
+signed-rank test (:func:`scipy.stats.wilcoxon`; exact for up to 50 pairs without ties or zeros,
+an exact sign-flip permutation test for up to 13 pairs with them).
 
 The divergence is the aligner's own measure (:meth:`Aligner.measure`, named by
 :meth:`Aligner.measure_name`), taken on the ``none`` cell of the same encoder and seed and on
@@ -15,6 +24,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from dadyn.compare.plan import FULL, Cell, cell_dir
 from dadyn.evaluate import METRIC_COLUMNS
@@ -22,29 +32,62 @@ from dadyn.experiment import MODELS, ZERO_SHOT
 from dadyn.progress import NullReporter, Reporter
 from dadyn.registry import registry
 
+ALPHA = 0.05
+"""A difference is significant when its Wilcoxon p < ALPHA and its 95 % CI excludes 0."""
+CONFIDENCE = 0.95
+N_RESAMPLES = 9999
+"""Bootstrap resamples per CI."""
+BOOTSTRAP_SEED = 0
+"""Each CI's resampling starts from this seed: the same grid gives the same CIs."""
+CRITERION_METRIC = "rmse_vx"
 CRITERION = (
     f"lowest mean RMSE vx on the zero-shot row ({ZERO_SHOT}: the probe fitted on source labels "
-    "only, scored on the target), over the full (non-ablated) combinations"
+    "only, scored on the target), over the full (non-ablated) combinations, named only when "
+    "its paired difference from the reference aligner with the same encoder (over seeds × "
+    f"test recordings) is significantly below 0: Wilcoxon signed-rank p < {ALPHA} and a "
+    f"{CONFIDENCE:.0%} bootstrap CI below 0"
+)
+PAIRED_TEST = (
+    "paired over seeds × target test recordings against the reference aligner's cell of the "
+    "same encoder, variant and seed: mean difference (aligner − reference), "
+    f"{CONFIDENCE:.0%} percentile bootstrap CI ({N_RESAMPLES} resamples, seed "
+    f"{BOOTSTRAP_SEED}), two-sided Wilcoxon signed-rank p; significant: p < {ALPHA} and the CI "
+    "excludes 0; null with fewer than 2 pairs"
 )
 KEYS = ["aligner", "encoder", "variant"]
 MAX_LATENTS = 1000
 """Test latents per robot in a divergence measurement (a seeded subsample when more)."""
 
 DIVERGENCE_COLUMNS = ["aligner", "encoder", "seed", "measure", "none", "aligned", "reduced"]
+PAIR_KEYS = ["seed", "model", "recording"]
+"""What a cell and its reference cell are paired on (with the encoder and variant)."""
+STAT_COLUMNS = ["n_pairs", "mean_diff", "ci95_low", "ci95_high", "p_value", "significant"]
+PAIRED_COLUMNS = [*KEYS, "model", "metric", "reference", *STAT_COLUMNS]
 
 
-def cell_results(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
-    """Every finished cell's Table I (``results.csv``), one row per cell × model."""
+def _cell_frames(out: Path, cells: Sequence[Cell], name: str, columns: list[str]) -> pd.DataFrame:
+    """Every cell's CSV ``name``, each row led by the cell's keys and seed."""
     frames = []
     for cell in cells:
-        frame = pd.read_csv(cell_dir(out, cell) / "results.csv")
+        frame = pd.read_csv(cell_dir(out, cell) / name)
         frame.insert(0, "seed", cell.seed)
         for i, key in enumerate(KEYS):
             frame.insert(i, key, getattr(cell, key))
         frames.append(frame)
     if not frames:
-        return pd.DataFrame(columns=[*KEYS, "seed", "model", *METRIC_COLUMNS])
+        return pd.DataFrame(columns=[*KEYS, "seed", *columns, *METRIC_COLUMNS])
     return pd.concat(frames, ignore_index=True)
+
+
+def cell_results(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
+    """Every finished cell's Table I (``results.csv``), one row per cell × model."""
+    return _cell_frames(out, cells, "results.csv", ["model"])
+
+
+def recording_scores(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
+    """Every finished cell's scores per target test recording (``results_per_recording.csv``),
+    one row per cell × model × recording: what :func:`paired_differences` pairs."""
+    return _cell_frames(out, cells, "results_per_recording.csv", ["model", "recording"])
 
 
 def summary_table(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
@@ -70,33 +113,192 @@ def summary_table(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
     return table[columns].reset_index(drop=True)
 
 
-def best_combination(table: pd.DataFrame) -> dict[str, Any] | None:
-    """The full combination with the lowest mean zero-shot RMSE vx (:data:`CRITERION`);
-    the first in grid order on a tie. None when no full cell finished."""
+def paired_stats(
+    diffs: np.ndarray, *, seed: int = BOOTSTRAP_SEED, n_resamples: int = N_RESAMPLES
+) -> dict[str, Any]:
+    """The :data:`STAT_COLUMNS` of paired differences: their count, mean, percentile
+    bootstrap CI of the mean (seeded) and two-sided Wilcoxon signed-rank p, and whether the
+    difference is significant (p < :data:`ALPHA` and the CI excludes 0).
+
+    Fewer than 2 pairs give NaN statistics (the count kept), not significant. All-zero
+    differences (identical cells) give mean 0, CI [0, 0] and p = 1, where the signed-rank
+    statistic is undefined.
+    """
+    d = np.asarray(diffs, dtype=np.float64)
+    nan = float("nan")
+    if len(d) < 2:
+        return dict(zip(STAT_COLUMNS, (len(d), nan, nan, nan, nan, False), strict=True))
+    if np.all(d == d[0]):
+        low = high = float(d[0])
+    else:
+        ci = stats.bootstrap(
+            (d,),
+            np.mean,
+            n_resamples=n_resamples,
+            confidence_level=CONFIDENCE,
+            method="percentile",
+            rng=np.random.default_rng(seed),
+        ).confidence_interval
+        low, high = float(ci.low), float(ci.high)
+    p = 1.0 if np.all(d == 0) else float(stats.wilcoxon(d, method="auto").pvalue)
+    significant = bool(p < ALPHA and (low > 0 or high < 0))
+    return dict(
+        zip(STAT_COLUMNS, (len(d), float(d.mean()), low, high, p, significant), strict=True)
+    )
+
+
+def _paired_rows(
+    own: pd.DataFrame, ref: pd.DataFrame, metrics: Sequence[str], seed: int
+) -> list[dict[str, Any]]:
+    """One combination's stats per model × metric against its reference combination's cells."""
+    merged = own.merge(
+        ref[[*PAIR_KEYS, *metrics]], on=PAIR_KEYS, how="left", suffixes=("", "_ref")
+    ).sort_values(["seed", "recording"], kind="stable")
+    rows = []
+    for model, group in merged.groupby("model", sort=False):
+        for metric in metrics:
+            pairs = group[[metric, f"{metric}_ref"]].dropna().to_numpy(dtype=np.float64)
+            rows.append(
+                {
+                    "model": model,
+                    "metric": metric,
+                    **paired_stats(pairs[:, 0] - pairs[:, 1], seed=seed),
+                }
+            )
+    return rows
+
+
+def paired_differences(
+    scores: pd.DataFrame,
+    reference: str | None,
+    *,
+    metrics: Sequence[str] = METRIC_COLUMNS,
+    seed: int = BOOTSTRAP_SEED,
+) -> pd.DataFrame:
+    """Every combination's paired difference from the reference aligner, per model × metric.
+
+    Parameters
+    ----------
+    scores
+        Scores per cell × model × recording, as :func:`recording_scores` returns them
+        (columns ``aligner, encoder, variant, seed, model, recording`` and ``metrics``).
+    reference
+        The reference aligner (None: no rows). Each other aligner × encoder × variant whose
+        encoder and variant the reference also has is paired with it on seed, model and
+        recording; a score without its pair is left out.
+    metrics, seed
+        The score columns to compare, and the bootstrap's seed.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`PAIRED_COLUMNS`, in grid, model and ``metrics`` order.
+    """
+    if reference is None or scores.empty:
+        return pd.DataFrame(columns=PAIRED_COLUMNS)
+    combos = dict.fromkeys(map(tuple, scores[KEYS].to_numpy()))
+    by_combo = {k: g for k, g in scores.groupby(KEYS, sort=False)}
+    rows = []
+    for aligner, encoder, variant in combos:
+        ref = by_combo.get((reference, encoder, variant))
+        if aligner == reference or ref is None:
+            continue
+        own = by_combo[(aligner, encoder, variant)]
+        keys = {"aligner": aligner, "encoder": encoder, "variant": variant}
+        for row in _paired_rows(own, ref, metrics, seed):
+            rows.append({**keys, **row, "reference": reference})
+    return pd.DataFrame(rows, columns=PAIRED_COLUMNS)
+
+
+def paired_table(
+    out: Path, cells: Sequence[Cell], reference: str | None, *, seed: int = BOOTSTRAP_SEED
+) -> pd.DataFrame:
+    """:func:`paired_differences` of the finished ``cells``' scores per test recording."""
+    if reference is None:
+        return pd.DataFrame(columns=PAIRED_COLUMNS)
+    return paired_differences(recording_scores(out, cells), reference, seed=seed)
+
+
+def _nullable(value: Any) -> float | None:
+    value = float(value)
+    return None if math.isnan(value) else value
+
+
+def _criterion_stats(paired: pd.DataFrame | None) -> pd.DataFrame:
+    """The paired rows of the criterion: full combinations, zero-shot row, RMSE vx."""
+    if paired is None or paired.empty:
+        return pd.DataFrame(columns=PAIRED_COLUMNS)
+    mask = (
+        (paired["model"] == ZERO_SHOT)
+        & (paired["variant"] == FULL)
+        & (paired["metric"] == CRITERION_METRIC)
+    )
+    return paired[mask]
+
+
+def best_combination(
+    table: pd.DataFrame, paired: pd.DataFrame | None = None, reference: str | None = None
+) -> dict[str, Any] | None:
+    """The full combination with the lowest mean zero-shot RMSE vx (:data:`CRITERION`) among
+    those significantly below the reference's (``significant``: True); when none is, the
+    lowest of all (``significant``: False; None without a reference). The first in grid order
+    on a tie; None when no full cell finished. ``paired`` is :func:`paired_differences`."""
     rows = table[(table["model"] == ZERO_SHOT) & (table["variant"] == FULL)]
     if rows.empty:
         return None
-    row = rows.loc[rows["rmse_vx_mean"].idxmin()]
+    crit = _criterion_stats(paired).set_index(["aligner", "encoder"])
+    better = crit[crit["significant"].astype(bool) & (crit["mean_diff"] < 0)].index
+    combos = list(zip(rows["aligner"], rows["encoder"], strict=True))
+    pick = rows[[combo in better for combo in combos]]
+    significant: bool | None = None if reference is None else not pick.empty
+    ranked = rows if pick.empty else pick
+    row = ranked.loc[ranked["rmse_vx_mean"].idxmin()]
     std = float(row["rmse_vx_std"])
+    key = (str(row["aligner"]), str(row["encoder"]))
+    stat = crit.loc[key] if key in crit.index else None
     return {
-        "aligner": str(row["aligner"]),
-        "encoder": str(row["encoder"]),
+        "aligner": key[0],
+        "encoder": key[1],
         "rmse_vx_mean": float(row["rmse_vx_mean"]),
         "rmse_vx_std": None if math.isnan(std) else std,
         "n_seeds": int(row["n_seeds"]),
         "criterion": CRITERION,
+        "reference": reference,
+        "significant": significant,
+        "n_pairs": None if stat is None else int(stat["n_pairs"]),
+        "mean_diff": None if stat is None else _nullable(stat["mean_diff"]),
+        "ci95": None
+        if stat is None
+        else [_nullable(stat["ci95_low"]), _nullable(stat["ci95_high"])],
+        "p_value": None if stat is None else _nullable(stat["p_value"]),
     }
 
 
 def best_line(best: dict[str, Any] | None) -> str:
-    """One sentence naming the best combination and the criterion."""
+    """One sentence naming the best combination, or saying that none is significantly better
+    than the reference, with the criterion."""
     if best is None:
         return "no finished combination to rank"
+    reference = best.get("reference")
+    if reference is not None and not best.get("significant"):
+        return (
+            f"best on the zero-shot row ({ZERO_SHOT}, RMSE vx, ablations excluded): no "
+            f"significant difference from {reference}; no combination's paired RMSE vx is "
+            f"significantly lower (Wilcoxon p < {ALPHA} and {CONFIDENCE:.0%} CI below 0)"
+        )
     spread = "" if best["rmse_vx_std"] is None else f" ± {best['rmse_vx_std']:.4f}"
-    return (
+    line = (
         f"best on the zero-shot row ({ZERO_SHOT}, lowest mean RMSE vx over "
         f"{best['n_seeds']} seed(s), ablations excluded): aligner {best['aligner']}, "
         f"encoder {best['encoder']}, RMSE vx {best['rmse_vx_mean']:.4f}{spread} m/s"
+    )
+    if reference is None:
+        return line + "; not tested for significance (no reference aligner in the grid)"
+    low, high = best["ci95"]
+    return (
+        f"{line}, significantly below {reference}: paired difference {best['mean_diff']:+.4f} "
+        f"m/s, {CONFIDENCE:.0%} CI [{low:+.4f}, {high:+.4f}], Wilcoxon p = "
+        f"{best['p_value']:.3g} over {best['n_pairs']} pairs"
     )
 
 

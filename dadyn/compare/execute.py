@@ -20,8 +20,14 @@ from typing import Any, Literal
 import pandas as pd
 import torch
 
-from dadyn.compare.analyse import ZERO_SHOT, best_combination, divergence_table, summary_table
-from dadyn.compare.plan import Cell, CompareError, cell_dir
+from dadyn.compare.analyse import (
+    ZERO_SHOT,
+    best_combination,
+    divergence_table,
+    paired_table,
+    summary_table,
+)
+from dadyn.compare.plan import Cell, CompareError, cell_dir, reference_aligner
 from dadyn.data.dataset import TransferDataset
 from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
 from dadyn.progress import NullReporter, Reporter
@@ -43,6 +49,7 @@ class CompareResult:
     divergence: pd.DataFrame
     best: dict[str, Any] | None
     files: list[Path]
+    paired: pd.DataFrame
 
     def count(self, status: CellStatus) -> int:
         """How many cells ended with ``status``."""
@@ -162,6 +169,7 @@ def run_compare(
     *,
     workers: int | None = None,
     reporter: Reporter | None = None,
+    reference: str | None = None,
 ) -> CompareResult:
     """Run the unfinished cells, then write the table, plot and divergences.
 
@@ -176,14 +184,18 @@ def run_compare(
         1 runs them in this process.
     reporter
         Receives a ``cells`` stage (one unit per cell run) and a ``divergence`` stage.
+    reference
+        The aligner the others are compared against, paired
+        (:func:`~dadyn.compare.plan.reference_aligner`: None is ``none`` when compared).
 
     Returns
     -------
     CompareResult
         Per-cell status (skipped, ran, rerun or failed, with the error), the table, the
-        divergences, the best combination and the files written.
+        divergences, the best combination, the files written and the paired differences.
     """
     _check_cells(cells, workers)
+    ref = reference_aligner(reference, [c.aligner for c in cells])
     reporter = reporter or NullReporter()
     out.mkdir(parents=True, exist_ok=True)
     status: dict[str, CellStatus] = {}
@@ -212,7 +224,8 @@ def run_compare(
 
     finished = [c for c in cells if status[c.key] != "failed" and is_finished(out, c)]
     table = summary_table(out, finished)
-    best = best_combination(table)
+    paired = paired_table(out, finished, ref)
+    best = best_combination(table, paired, ref)
     divergence = divergence_table(out, finished, reporter=reporter)
-    files = report.write_outputs(out, cells, status, table, best, divergence)
-    return CompareResult(out, list(cells), status, errors, table, divergence, best, files)
+    files = report.write_outputs(out, cells, status, table, best, divergence, paired)
+    return CompareResult(out, list(cells), status, errors, table, divergence, best, files, paired)

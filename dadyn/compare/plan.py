@@ -50,6 +50,9 @@ class CompareGrid:
         Names of :data:`ABLATIONS` to add for the first aligner × encoder.
     aligner_params, encoder_params
         Parameters per plugin name (e.g. ``{"mmd": {"sigma": 0.5}}``).
+    reference
+        The aligner every other one is compared against, paired over seeds and test
+        recordings; None: ``none`` when it is compared, else no paired statistics.
     """
 
     base: Mapping[str, Any]
@@ -59,6 +62,30 @@ class CompareGrid:
     ablations: tuple[str, ...] = ()
     aligner_params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     encoder_params: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    reference: str | None = None
+
+
+DEFAULT_REFERENCE = "none"
+"""The reference aligner when none is named: no alignment at all."""
+
+
+def reference_aligner(reference: str | None, aligners: Sequence[str]) -> str | None:
+    """The aligner the paired statistics compare against: ``reference`` when it is compared,
+    :data:`DEFAULT_REFERENCE` for None when that is compared, else None.
+
+    Raises
+    ------
+    CompareError
+        ``reference`` names an aligner that is not compared.
+    """
+    names = list(dict.fromkeys(aligners))
+    if reference is None:
+        return DEFAULT_REFERENCE if DEFAULT_REFERENCE in names else None
+    if reference not in names:
+        raise CompareError(
+            f"reference aligner {reference!r} is not compared (aligners: {', '.join(names)})"
+        )
+    return reference
 
 
 @dataclass(frozen=True)
@@ -97,7 +124,8 @@ def _unique(names: Sequence[str], what: str) -> tuple[str, ...]:
 
 
 def _check_grid(grid: CompareGrid, aligners: tuple[str, ...], encoders: tuple[str, ...]) -> None:
-    """Refuse bad seeds, ablations or parameters for an uncompared plugin; load each plugin."""
+    """Refuse bad seeds, ablations, a reference or parameters for an uncompared plugin; load
+    each plugin."""
     if isinstance(grid.seeds, bool) or not isinstance(grid.seeds, int) or grid.seeds < 1:
         raise CompareError(f"seeds must be a positive number of seeds, got {grid.seeds!r}")
     for name in grid.ablations:
@@ -117,6 +145,7 @@ def _check_grid(grid: CompareGrid, aligners: tuple[str, ...], encoders: tuple[st
                     f"parameters given for {kind} {name!r}, which is not compared "
                     f"({kind}s: {', '.join(names)})"
                 )
+    reference_aligner(grid.reference, aligners)
     for name in aligners:
         registry("aligners").load(name)
     for name in encoders:

@@ -42,18 +42,31 @@ def test_best_combination(compared) -> None:
     out, stdout = compared
     table = pd.read_csv(out / "compare.csv")
     zero_shot = table[table["model"] == "AE source head"].set_index("aligner")
-    winner = zero_shot["rmse_vx_mean"].idxmin()
-    row = zero_shot.loc[winner]
-    line = (
-        "best on the zero-shot row (AE source head, lowest mean RMSE vx over 2 seed(s), "
-        f"ablations excluded): aligner {winner}, encoder cnn, RMSE vx "
-        f"{row['rmse_vx_mean']:.4f} ± {row['rmse_vx_std']:.4f} m/s"
-    )
-    assert line in stdout
+    paired = pd.read_csv(out / "paired.csv")
+    crit = paired[(paired["model"] == "AE source head") & (paired["metric"] == "rmse_vx")]
+    assert list(crit["aligner"]) == ["mmd"] and list(crit["reference"]) == ["none"]
+    stat = crit.iloc[0]
+    winner = bool(stat["significant"]) and stat["mean_diff"] < 0
+    if winner:
+        row = zero_shot.loc["mmd"]
+        line = (
+            "best on the zero-shot row (AE source head, lowest mean RMSE vx over 2 seed(s), "
+            f"ablations excluded): aligner mmd, encoder cnn, RMSE vx "
+            f"{row['rmse_vx_mean']:.4f} ± {row['rmse_vx_std']:.4f} m/s, significantly below "
+            f"none: paired difference {stat['mean_diff']:+.4f} m/s"
+        )
+    else:
+        line = (
+            "best on the zero-shot row (AE source head, RMSE vx, ablations excluded): no "
+            "significant difference from none; no combination's paired RMSE vx is "
+            "significantly lower (Wilcoxon p < 0.05 and 95% CI below 0)"
+        )
     payload = json.loads((out / "compare.json").read_text())
-    assert payload["best_line"] == line and payload["criterion"] == CRITERION
-    assert payload["best"]["aligner"] == winner
-    assert line + "." in (out / "compare.md").read_text()
+    assert payload["best_line"].startswith(line) and payload["criterion"] == CRITERION
+    assert payload["best"]["significant"] is winner and payload["best"]["reference"] == "none"
+    assert payload["best"]["aligner"] == ("mmd" if winner else zero_shot["rmse_vx_mean"].idxmin())
+    assert payload["best_line"] in " ".join(stdout.split())
+    assert payload["best_line"] + "." in (out / "compare.md").read_text()
 
 
 def _zero_shot_table(rows: list[tuple[str, str, float, float, int]]) -> pd.DataFrame:
@@ -77,16 +90,21 @@ def test_best_combination_ranks_full_zero_shot_rows_only() -> None:
     best = best_combination(table)
     assert best == {
         "aligner": "kl", "encoder": "cnn", "rmse_vx_mean": 0.20, "rmse_vx_std": 0.02,
-        "n_seeds": 3, "criterion": CRITERION,
+        "n_seeds": 3, "criterion": CRITERION, "reference": None, "significant": None,
+        "n_pairs": None, "mean_diff": None, "ci95": None, "p_value": None,
     }  # fmt: skip
-    assert best_line(best).endswith("aligner kl, encoder cnn, RMSE vx 0.2000 ± 0.0200 m/s")
+    assert best_line(best).endswith(
+        "aligner kl, encoder cnn, RMSE vx 0.2000 ± 0.0200 m/s; not tested for significance "
+        "(no reference aligner in the grid)"
+    )
 
 
 def test_best_combination_with_one_seed_or_only_ablations() -> None:
     one = best_combination(_zero_shot_table([("mmd", FULL, 0.25, float("nan"), 1)]))
     assert one is not None and one["rmse_vx_std"] is None
     assert best_line(one).endswith("over 1 seed(s), ablations excluded): aligner mmd, "
-                                   "encoder cnn, RMSE vx 0.2500 m/s")  # fmt: skip
+                                   "encoder cnn, RMSE vx 0.2500 m/s; not tested for "
+                                   "significance (no reference aligner in the grid)")  # fmt: skip
     assert best_combination(_zero_shot_table([("mmd", "no_align", 0.1, 0.01, 2)])) is None
     assert best_line(None) == "no finished combination to rank"
 

@@ -85,7 +85,8 @@ def test_run_compare_takes_the_planned_cells(compared, data_dirs) -> None:
     assert result.status == dict.fromkeys(KEYS, "skipped") and result.errors == {}
     assert {n: (out / n).read_bytes() for n in written} == written
     assert [p.name for p in result.files] == [
-        "compare.csv", "compare.md", "compare.json", "divergence.csv", "compare.png", "compare.svg"
+        "compare.csv", "compare.md", "compare.json", "paired.csv", "divergence.csv",
+        "compare.png", "compare.svg"
     ]  # fmt: skip
     events = [(name, args[0], args[1:] if name != "advance" else sorted(args[1]))
               for name, args, _ in reporter.method_calls]  # fmt: skip
@@ -111,6 +112,9 @@ def test_run_compare_refuses_a_bad_cell_list(data_dirs, tmp_path: Path) -> None:
         with pytest.raises(CompareError) as err:
             run_compare(given, out, workers=workers)
         assert str(err.value) == message
+    with pytest.raises(CompareError) as err:
+        run_compare(cells, out, reference="kl")
+    assert str(err.value) == "reference aligner 'kl' is not compared (aligners: mmd, none)"
     assert not out.exists()
 
 

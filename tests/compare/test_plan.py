@@ -53,6 +53,7 @@ def test_plan_ablations_and_plugin_params(data_dirs) -> None:
         ({"encoders": ("cnn", "cnn")}, "encoder name 'cnn' twice"),
         ({"seeds": True}, "seeds must be a positive number of seeds, got True"),
         ({"ablations": ("dyn", "dyn")}, "an ablation is named twice: dyn, dyn"),
+        ({"reference": "none"}, "reference aligner 'none' is not compared (aligners: mmd, kl)"),
     ],
 )
 def test_plan_refuses_a_bad_grid(data_dirs, kw: dict, message: str) -> None:
@@ -77,6 +78,8 @@ def test_plan_refuses_a_bad_grid(data_dirs, kw: dict, message: str) -> None:
         (["--ablations", "dyn,dny"],
          "error: unknown ablation 'dny'; choose from: align, dyn"),
         (["--workers", "0"], "error: --workers must be at least 1, got 0"),
+        (["--reference", "kl"],
+         "error: reference aligner 'kl' is not compared (aligners: mmd, none)"),
         (["-o", "aligner.params.sigma=0.5"],
          "error: -o aligner.params.sigma=0.5: compare sets aligner per cell; use --aligners, "
          "and -o aligners.<name>.<parameter>=<value> for parameters"),
