@@ -132,13 +132,14 @@ def _paired_table(result: CompareResult) -> Table:
     from rich.text import Text
 
     from dadyn.compare import ZERO_SHOT
+    from dadyn.compare.analyse import CONFIDENCE_PCT
     from dadyn.report.compare import paired_text
 
     rows = result.paired[result.paired["model"] == ZERO_SHOT]
     reference = str(rows["reference"].iloc[0])
     table = Table(
         title=f"{ZERO_SHOT}: paired RMSE difference from {reference} over seeds × test "
-        "recordings, mean [95 % CI], Wilcoxon p (bold: significant)"
+        f"recordings, mean [{CONFIDENCE_PCT} CI], Wilcoxon p (bold: significant)"
     )
     for col in ("aligner", "encoder", "variant", "pairs", "RMSE vx", "RMSE vy", "RMSE wz"):
         table.add_column(

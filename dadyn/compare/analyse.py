@@ -35,6 +35,7 @@ from dadyn.registry import registry
 ALPHA = 0.05
 """A difference is significant when its Wilcoxon p < ALPHA and its 95 % CI excludes 0."""
 CONFIDENCE = 0.95
+CONFIDENCE_PCT = f"{CONFIDENCE * 100:g} %"
 N_RESAMPLES = 9999
 """Bootstrap resamples per CI."""
 BOOTSTRAP_SEED = 0
@@ -45,12 +46,12 @@ CRITERION = (
     "only, scored on the target), over the full (non-ablated) combinations, named only when "
     "its paired difference from the reference aligner with the same encoder (over seeds × "
     f"test recordings) is significantly below 0: Wilcoxon signed-rank p < {ALPHA} and a "
-    f"{CONFIDENCE:.0%} bootstrap CI below 0"
+    f"{CONFIDENCE_PCT} bootstrap CI below 0"
 )
 PAIRED_TEST = (
     "paired over seeds × target test recordings against the reference aligner's cell of the "
     "same encoder, variant and seed: mean difference (aligner − reference), "
-    f"{CONFIDENCE:.0%} percentile bootstrap CI ({N_RESAMPLES} resamples, seed "
+    f"{CONFIDENCE_PCT} percentile bootstrap CI ({N_RESAMPLES} resamples, seed "
     f"{BOOTSTRAP_SEED}), two-sided Wilcoxon signed-rank p; significant: p < {ALPHA} and the CI "
     "excludes 0; null with fewer than 2 pairs"
 )
@@ -284,7 +285,7 @@ def best_line(best: dict[str, Any] | None) -> str:
         return (
             f"best on the zero-shot row ({ZERO_SHOT}, RMSE vx, ablations excluded): no "
             f"significant difference from {reference}; no combination's paired RMSE vx is "
-            f"significantly lower (Wilcoxon p < {ALPHA} and {CONFIDENCE:.0%} CI below 0)"
+            f"significantly lower (Wilcoxon p < {ALPHA} and {CONFIDENCE_PCT} CI below 0)"
         )
     spread = "" if best["rmse_vx_std"] is None else f" ± {best['rmse_vx_std']:.4f}"
     line = (
@@ -297,7 +298,7 @@ def best_line(best: dict[str, Any] | None) -> str:
     low, high = best["ci95"]
     return (
         f"{line}, significantly below {reference}: paired difference {best['mean_diff']:+.4f} "
-        f"m/s, {CONFIDENCE:.0%} CI [{low:+.4f}, {high:+.4f}], Wilcoxon p = "
+        f"m/s, {CONFIDENCE_PCT} CI [{low:+.4f}, {high:+.4f}], Wilcoxon p = "
         f"{best['p_value']:.3g} over {best['n_pairs']} pairs"
     )
 

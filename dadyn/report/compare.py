@@ -17,7 +17,7 @@ import pandas as pd
 from dadyn.atomic import atomic_write_bytes, atomic_write_text
 from dadyn.compare.analyse import (
     ALPHA,
-    CONFIDENCE,
+    CONFIDENCE_PCT,
     CRITERION,
     KEYS,
     PAIRED_COLUMNS,
@@ -88,7 +88,7 @@ def _paired_lines(paired: pd.DataFrame, reference: str | None) -> list[str]:
         return [f"(no combination shares its encoder and variant with {reference}'s cells)"]
     lines = [
         f"Paired difference from `{reference}` (aligner − {reference}; negative: lower error), "
-        f"over seeds × target test recordings: mean [{CONFIDENCE:.0%} bootstrap CI], "
+        f"over seeds × target test recordings: mean [{CONFIDENCE_PCT} bootstrap CI], "
         f"Wilcoxon signed-rank p. **Bold**: significant (p < {ALPHA} and the CI excludes 0). "
         "MAE: `paired.csv`.",
         "",

@@ -59,7 +59,7 @@ def test_best_combination(compared) -> None:
         line = (
             "best on the zero-shot row (AE source head, RMSE vx, ablations excluded): no "
             "significant difference from none; no combination's paired RMSE vx is "
-            "significantly lower (Wilcoxon p < 0.05 and 95% CI below 0)"
+            "significantly lower (Wilcoxon p < 0.05 and 95 % CI below 0)"
         )
     payload = json.loads((out / "compare.json").read_text())
     assert payload["best_line"].startswith(line) and payload["criterion"] == CRITERION

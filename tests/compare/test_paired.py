@@ -205,7 +205,7 @@ def test_best_names_the_lowest_significant_combination() -> None:
         "ablations excluded): aligner kl, encoder cnn, RMSE vx "
     )
     assert line.endswith(
-        "m/s, significantly below none: paired difference -0.0040 m/s, 95% CI "
+        "m/s, significantly below none: paired difference -0.0040 m/s, 95 % CI "
         "[-0.0040, -0.0040], Wilcoxon p = 0.00391 over 9 pairs"
     )
 
@@ -219,7 +219,7 @@ def test_best_line_without_a_significant_winner() -> None:
     assert best_line(best) == (
         f"best on the zero-shot row ({ZERO_SHOT}, RMSE vx, ablations excluded): no significant "
         "difference from none; no combination's paired RMSE vx is significantly lower "
-        "(Wilcoxon p < 0.05 and 95% CI below 0)"
+        "(Wilcoxon p < 0.05 and 95 % CI below 0)"
     )
     untested = best_combination(table)
     assert untested is not None and untested["significant"] is None
