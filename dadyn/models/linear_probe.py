@@ -13,7 +13,7 @@ from sklearn.metrics import mean_squared_error
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 
-from dadyn.models.probe import Probe
+from dadyn.models.probe import Probe, check_fit_inputs
 from dadyn.plugin import PluginConfig
 
 
@@ -42,8 +42,7 @@ class LinearProbe(Probe):
         self._model: Pipeline | None = None
 
     def fit(self, z: np.ndarray, y: np.ndarray, z_val: np.ndarray, y_val: np.ndarray) -> Self:
-        if len(z) == 0 or len(z_val) == 0:
-            raise ValueError("the linear probe needs training and validation samples")
+        check_fit_inputs(self.name, z, y, z_val, y_val)
         y_scale = y.std(axis=0) + 1e-12
         best: tuple[float, Pipeline] | None = None
         for alpha in self.config.alphas:

@@ -37,3 +37,22 @@ class Probe(Plugin):
     @abstractmethod
     def predict(self, z: np.ndarray) -> np.ndarray:
         """Predict labels (N × 3) for latents (N × D)."""
+
+
+def check_fit_inputs(
+    name: str, z: np.ndarray, y: np.ndarray, z_val: np.ndarray, y_val: np.ndarray
+) -> None:
+    """Refuse empty or mismatched training and validation sets in one line."""
+    if len(z) == 0 or len(z_val) == 0:
+        raise ValueError(f"the {name} probe needs training and validation samples")
+    if len(z) != len(y) or len(z_val) != len(y_val):
+        raise ValueError(
+            f"the {name} probe got {len(z)} training latents for {len(y)} labels and "
+            f"{len(z_val)} validation latents for {len(y_val)} labels"
+        )
+
+
+def scaled_mse(y_val: np.ndarray, pred: np.ndarray, y_scale: np.ndarray) -> float:
+    """Validation MSE with each label divided by its training std, so that vx, vy and wz
+    weigh alike when a probe picks its hyper-parameters."""
+    return float(np.mean(((y_val - pred) / y_scale) ** 2))
