@@ -97,6 +97,19 @@ def _import_target(target: str) -> Any:
     return obj
 
 
+def _import_failure(exc: BaseException) -> str:
+    """What went wrong while importing a plugin, in words.
+
+    A plugin module that calls ``sys.exit`` or raises ``KeyboardInterrupt`` at import would
+    otherwise end the whole command (``dadyn plugins doctor`` among them) without a word.
+    """
+    if isinstance(exc, SystemExit):
+        return f"it called sys.exit({exc.code!r}) at import"
+    if isinstance(exc, KeyboardInterrupt):
+        return "it raised KeyboardInterrupt at import"
+    return f"{type(exc).__name__}: {exc}"
+
+
 class Registry:
     """The plugins of one group.
 
@@ -220,7 +233,9 @@ class Registry:
         DuplicatePluginError
             Two distributions register the name.
         PluginLoadError
-            Importing failed (the cause is chained) or the class breaks the contract.
+            Importing failed (the cause is chained; a ``sys.exit`` or ``KeyboardInterrupt``
+            raised by the plugin's module counts as a failed import) or the class breaks the
+            contract.
         """
         if name in self._memory:
             return self._memory[name]  # type: ignore[return-value]
@@ -238,10 +253,10 @@ class Registry:
         info, ep = entries[0]
         try:
             cls = ep.load()
-        except Exception as exc:
+        except (Exception, SystemExit, KeyboardInterrupt) as exc:
             raise PluginLoadError(
                 f"{self.kind} plugin {name!r} ({info.target}, from {info.distribution}) "
-                f"failed to import: {type(exc).__name__}: {exc}"
+                f"failed to import: {_import_failure(exc)}"
             ) from exc
         self._check(cls, name, info.target)
         self._loaded[name] = cls

@@ -208,3 +208,21 @@ def test_unknown_group() -> None:
         "unknown plugin group 'robot'; groups: robots, encoders, aligners, probes. "
         "Did you mean 'robots'?"
     )
+
+
+@pytest.mark.parametrize(
+    ("source", "reason"),
+    [
+        ("import sys\nsys.exit(3)\n", "it called sys.exit(3) at import"),
+        ("raise KeyboardInterrupt\n", "it raised KeyboardInterrupt at import"),
+    ],
+)
+def test_exit_or_interrupt_at_import_is_a_broken_plugin(fake_dist, source, reason) -> None:
+    fake_dist("exiting-plugin", {"dadyn.robots": {"quits": "quits_mod:Q"}}, {"quits_mod": source})
+    with pytest.raises(PluginLoadError) as err:
+        reg.robots.load("quits")
+    assert str(err.value) == (
+        f"robots plugin 'quits' (quits_mod:Q, from exiting-plugin) failed to import: {reason}"
+    )
+    statuses = {s.info.name: s for s in reg.robots.doctor()}
+    assert statuses["ucat"].ok and not statuses["quits"].ok
