@@ -66,35 +66,26 @@ def test_doctor_ok() -> None:
     assert "all plugins load" in res.stdout
 
 
-def test_doctor_reports_broken_and_other_commands_still_work(fake_dist) -> None:
+@pytest.mark.parametrize(
+    ("source", "reason"),
+    [
+        ("raise ImportError('missing native library')\n", "ImportError: missing native library"),
+        ("import sys\nsys.exit(3)\n", "it called sys.exit(3) at import"),
+    ],
+)
+def test_doctor_reports_broken_and_other_commands_still_work(fake_dist, source, reason) -> None:
     fake_dist(
-        "broken-plugin",
-        {"dadyn.robots": {"broken": "cli_broken:Broken"}},
-        {"cli_broken": "raise ImportError('missing native library')\n"},
+        "broken-plugin", {"dadyn.robots": {"broken": "cli_broken:Broken"}}, {"cli_broken": source}
     )
     res = invoke("plugins", "doctor")
     assert res.exit_code == 1
+    assert "broken" in res.stdout
     assert res.stderr.strip() == (
         "broken: robots plugin 'broken' (cli_broken:Broken, from broken-plugin) failed to "
-        "import: ImportError: missing native library"
+        f"import: {reason}"
     )
     assert invoke("plugins", "list").exit_code == 0
     assert invoke("robots", "show", "ucat").exit_code == 0
-
-
-def test_doctor_reports_a_plugin_that_exits_at_import(fake_dist) -> None:
-    fake_dist(
-        "exiting-plugin",
-        {"dadyn.robots": {"quits": "cli_quits:Q"}},
-        {"cli_quits": "import sys\nsys.exit(3)\n"},
-    )
-    res = invoke("plugins", "doctor")
-    assert res.exit_code == 1
-    assert "quits" in res.stdout and "broken" in res.stdout
-    assert res.stderr.strip() == (
-        "broken: robots plugin 'quits' (cli_quits:Q, from exiting-plugin) failed to "
-        "import: it called sys.exit(3) at import"
-    )
 
 
 def test_robots_show_vs_prints_the_paper_ratios() -> None:
