@@ -24,7 +24,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -266,6 +266,40 @@ def _check_topics(
         raise SourceError(issues)
 
 
+def _reader_errors() -> tuple[type[Exception], ...]:
+    """What rosbags raises for a bag whose chunks or messages are damaged."""
+    from rosbags.rosbag1 import ReaderError as Ros1ReaderError
+    from rosbags.rosbag2 import ReaderError as Ros2ReaderError
+    from rosbags.serde import SerdeError
+
+    return (Ros1ReaderError, Ros2ReaderError, SerdeError)
+
+
+def _messages(
+    reader: AnyReader | McapFile, connections: list[Any], place: Place
+) -> Iterator[tuple[int, bytes, Any]]:
+    """The topic's messages as (bag time, raw bytes, deserialized message).
+
+    A damaged bag (a chunk cut short or overwritten mid-file) becomes a :class:`SourceError`
+    naming the topic and the first message that could not be read.
+    """
+    damaged = _reader_errors()
+    i = 0
+    try:
+        for conn, when, raw in reader.messages(connections):
+            yield when, raw, reader.deserialize(raw, conn.msgtype)
+            i += 1
+    except damaged as exc:
+        raise SourceError(
+            place.issue(
+                f"the file is damaged and cannot be read from here on ({str(exc).rstrip('.')}); "
+                "copy it from the robot again, or cut the damaged part off with a bag tool "
+                "(rosbag filter)",
+                i,
+            )
+        ) from exc
+
+
 def _read_topic(reader: AnyReader | McapFile, entry: _Topic, stamp: str, source: str) -> list[str]:
     """Fill ``entry`` with the topic's times and field values; return warnings."""
     connections = [c for c in reader.connections if c.topic == entry.topic]
@@ -280,8 +314,7 @@ def _read_topic(reader: AnyReader | McapFile, entry: _Topic, stamp: str, source:
     rows: list[list[float]] = []
     prints: list[int] = []
     has_header: bool | None = None
-    for i, (conn, when, raw) in enumerate(reader.messages(connections)):
-        msg = reader.deserialize(raw, conn.msgtype)
+    for i, (when, raw, msg) in enumerate(_messages(reader, connections, place)):
         if has_header is None:
             has_header = hasattr(msg, "header") and hasattr(msg.header, "stamp")
             problems = [p for path in entry.paths if (p := _field_problem(msg, path))]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sqlite3
 from pathlib import Path
 
@@ -183,3 +184,19 @@ def test_not_a_bag(tmp_path: Path) -> None:
         f"{tmp_path / 'x.txt'}: not a ROS bag: give a .bag file (ROS 1), a bag folder with "
         "metadata.yaml (ROS 2) or an .mcap file"
     )
+
+
+def test_a_ros1_bag_damaged_mid_file_is_located(bags: Path, tmp_path: Path) -> None:
+    data = bytearray((bags / "r1.bag").read_bytes())
+    third = len(data) // 3
+    data[third : third + 2000] = b"\xab" * 2000
+    (tmp_path / "bad.bag").write_bytes(bytes(data))
+    message = _refusal(tmp_path / "bad.bag", BAG_MAPPING, tmp_path)
+    assert "\n" not in message
+    assert re.fullmatch(
+        re.escape(f"{tmp_path / 'bad.bag'}: topic '/imu/data', message ")
+        + r"\d+: the file is damaged and cannot be read from here on \(Got only \d+ of "
+        r"requested \d+ bytes\); copy it from the robot again, or cut the damaged part off "
+        r"with a bag tool \(rosbag filter\)",
+        message,
+    ), message
