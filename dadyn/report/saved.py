@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from dadyn.evaluate import METRIC_COLUMNS
+
 REQUIRED_FILES: tuple[str, ...] = (
     "results.json",
     "results.csv",
@@ -134,6 +136,60 @@ def _read_csv(path: Path) -> pd.DataFrame:
         raise _unreadable(path, exc) from exc
 
 
+_REWRITE = "write the run folder again with dadyn run --force"
+
+
+def _tampered(path: Path, problem: str) -> RunFolderError:
+    return RunFolderError(f"{path} cannot be read: {problem}; {_REWRITE}")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _check_results(path: Path, results: dict[str, Any]) -> None:
+    """Refuse a ``results.json`` whose histories, per-recording rows or diagnostics do not
+    have the shapes :func:`~dadyn.report.run_folder.write_run` writes, naming the key."""
+    for key in ("histories", "per_recording"):
+        if key not in results:
+            raise _tampered(path, f"it has no key {key!r}")
+    histories = results["histories"]
+    if not isinstance(histories, dict) or not all(isinstance(t, dict) for t in histories.values()):
+        raise _tampered(path, "'histories' must map each model to its loss terms")
+    for model, terms in histories.items():
+        for term, values in terms.items():
+            if not isinstance(values, list) or not all(map(_is_number, values)):
+                raise _tampered(path, f"'histories.{model}.{term}' must be a list of numbers")
+    rows = results["per_recording"]
+    if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+        raise _tampered(path, "'per_recording' must be a list of rows")
+    for i, row in enumerate(rows):
+        lacking = [k for k in ("model", "recording") if k not in row]
+        if lacking:
+            raise _tampered(path, f"'per_recording[{i}]' has no key {lacking[0]!r}")
+    diagnostics = results.get("diagnostics", {})
+    if not isinstance(diagnostics, dict):
+        raise _tampered(path, "'diagnostics' must map each model to its figures")
+    for model, stats in diagnostics.items():
+        if not isinstance(stats, dict) or not all(map(_is_number, stats.values())):
+            raise _tampered(path, f"'diagnostics.{model}' must map names to numbers")
+
+
+def _check_table(path: Path, table: pd.DataFrame) -> None:
+    """Refuse a ``results.csv`` without the model and metric columns, or with a metric that
+    is not a number, naming the column and row."""
+    for column in ("model", *METRIC_COLUMNS):
+        if column not in table.columns:
+            raise _tampered(path, f"it has no column {column!r}")
+    for column in METRIC_COLUMNS:
+        numbers = pd.to_numeric(table[column], errors="coerce")
+        bad = numbers.isna() & table[column].notna()
+        if bad.any():
+            row = int(np.flatnonzero(bad.to_numpy())[0])
+            value = table[column].iloc[row]
+            raise _tampered(path, f"column {column!r}, row {row}: {value!r} is not a number")
+
+
 def check_run_folder(path: Path) -> None:
     """Raise :class:`RunFolderError` unless ``path`` holds every file a report needs.
 
@@ -174,16 +230,17 @@ def load_run(path: Path | str) -> SavedRun:
     Raises
     ------
     RunFolderError
-        A required file is missing or unreadable, or ``embeddings.npz`` lacks the test
-        windows of either robot.
+        A required file is missing or unreadable, ``results.json`` or ``results.csv`` lacks a
+        key or column or holds a value of the wrong kind (the file and key named), or
+        ``embeddings.npz`` lacks the test windows of either robot.
     """
     path = Path(path)
     check_run_folder(path)
     results = _read_json(path / "results.json")
     manifest = _read_json(path / "manifest.json")
+    _check_results(path / "results.json", results)
     table = _read_csv(path / "results.csv")
-    if "model" not in table.columns:
-        raise RunFolderError(f"{path / 'results.csv'} cannot be read: it has no model column")
+    _check_table(path / "results.csv", table)
     predictions: dict[str, dict[str, np.ndarray]] = {}
     for key, arr in _read_npz(path / "predictions.npz").items():
         model, _, rid = key.partition("/")

@@ -237,3 +237,78 @@ def test_a_run_without_the_autoencoder_draws_the_inputs_only(toy_data, tmp_path:
     assert sorted(p.stem for p in (out / "plots").glob("*.png")) == sorted(_plot_names(out))
     md = (out / "report.md").read_text(encoding="utf-8")
     assert "the run trained no autoencoder, so there are no latents" in md
+
+
+def _tamper_json(run_dir: Path, change) -> None:
+    path = run_dir / "results.json"
+    payload = json.loads(path.read_text(encoding="utf-8"))
+    change(payload)
+    path.write_text(json.dumps(payload), encoding="utf-8")
+
+
+def _drop(key: str):
+    return lambda payload: payload.pop(key)
+
+
+def _set(key: str, value: object):
+    return lambda payload: payload.__setitem__(key, value)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (_drop("histories"), "it has no key 'histories'"),
+        (_drop("per_recording"), "it has no key 'per_recording'"),
+        (_set("histories", [1, 2]), "'histories' must map each model to its loss terms"),
+        (
+            _set("histories", {"target-only": {"loss": ["x"]}}),
+            "'histories.target-only.loss' must be a list of numbers",
+        ),
+        (_set("per_recording", {"a": 1}), "'per_recording' must be a list of rows"),
+        (
+            _set("per_recording", [{"model": "target-only"}]),
+            "'per_recording[0]' has no key 'recording'",
+        ),
+        (
+            _set("diagnostics", {"target-only": 3}),
+            "'diagnostics.target-only' must map names to numbers",
+        ),
+    ],
+)
+def test_a_tampered_results_json_is_refused_with_the_key(run_copy: Path, change, message) -> None:
+    _tamper_json(run_copy, change)
+    res = runner.invoke(app, ["report", str(run_copy)])
+    assert res.exit_code == 1
+    assert res.stderr == (
+        f"error: {run_copy / 'results.json'} cannot be read: {message}; "
+        "write the run folder again with dadyn run --force\n"
+    )
+
+
+@pytest.mark.parametrize(
+    ("column", "value", "message"),
+    [
+        ("rmse_vx", None, "it has no column 'rmse_vx'"),
+        ("model", None, "it has no column 'model'"),
+        ("mae_wz", "abc", "column 'mae_wz', row 1: 'abc' is not a number"),
+    ],
+)
+def test_a_tampered_results_csv_is_refused_with_the_column(
+    run_copy: Path, column: str, value: str | None, message: str
+) -> None:
+    import pandas as pd
+
+    path = run_copy / "results.csv"
+    table = pd.read_csv(path)
+    if value is None:
+        table = table.drop(columns=[column])
+    else:
+        table[column] = table[column].astype(object)
+        table.loc[1, column] = value
+    table.to_csv(path, index=False)
+    res = runner.invoke(app, ["report", str(run_copy)])
+    assert res.exit_code == 1
+    assert res.stderr == (
+        f"error: {path} cannot be read: {message}; "
+        "write the run folder again with dadyn run --force\n"
+    )
