@@ -1,10 +1,16 @@
-"""Atomic file writes that never clobber an existing file by accident.
+"""Atomic file writes that never clobber an existing file by accident, and output folders
+checked and locked before a command spends any time on them.
 
 A writer writes to a temporary file in the target's own directory (so the final rename stays on
 one file system), the data are flushed to disk with ``fsync``, and only then does the temporary
 file take the target's name. Readers see either the old file or the complete new one, never a
 partial write. Without ``force`` an existing target is never replaced: the final step links the
 temporary file to the target name, which fails if another writer got there first.
+
+:func:`output_lock` checks an output folder (a folder, not a file; writable) and holds a lock
+file in it, :data:`LOCK_FILE`, holding the process id, for as long as a command writes there:
+a second dadyn process on the same folder is refused at once, with the first one's pid, rather
+than failing at its last write after a whole training.
 """
 
 from __future__ import annotations
@@ -15,12 +21,24 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from dadyn.errors import DadynError
+
 __all__ = [
+    "LOCK_FILE",
+    "OutputFolderError",
     "atomic_path",
     "atomic_write_bytes",
     "atomic_write_text",
     "exists_error",
+    "output_lock",
 ]
+
+LOCK_FILE = ".dadyn.lock"
+"""The lock file a command holds in its output folder: the process id, one line."""
+
+
+class OutputFolderError(DadynError):
+    """An output folder that is a file, cannot be written, or is in use by another process."""
 
 
 def _current_umask() -> int:
@@ -175,3 +193,105 @@ def atomic_write_text(
     ``path``, ``force`` and the return value are those of :func:`atomic_write_bytes`.
     """
     return atomic_write_bytes(path, text.encode(encoding), force=force)
+
+
+def _lock_holder(lock: Path) -> int | None:
+    """The live process that holds ``lock``, or ``None`` for a stale or unreadable lock."""
+    try:
+        pid = int(lock.read_text(encoding="ascii").strip())
+    except (OSError, ValueError):
+        return None
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return None
+    except PermissionError:
+        return pid
+    return pid
+
+
+def _unwritable(path: Path, exc: OSError, what: str) -> OutputFolderError:
+    return OutputFolderError(
+        f"cannot write in {path} ({exc.strerror or exc}); make it writable or use another "
+        f"folder for {what}"
+    )
+
+
+def _make_folder(path: Path, what: str) -> bool:
+    """Create ``path`` (and its parents); whether it was created. Refuses a file."""
+    if path.is_dir():
+        return False
+    file = next((p for p in (path, *path.parents) if p.exists() and not p.is_dir()), None)
+    if file is not None:
+        raise OutputFolderError(f"{file} is a file, not a folder; use a folder for {what}")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputFolderError(
+            f"cannot create {path} ({exc.strerror or exc}); use a folder you can write to "
+            f"for {what}"
+        ) from exc
+    return True
+
+
+def _take_lock(lock: Path, what: str) -> None:
+    """Create ``lock`` holding this process's id; refuse when a live process holds it."""
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            pid = _lock_holder(lock)
+            if pid is not None:
+                raise OutputFolderError(
+                    f"{lock.parent} is in use by another dadyn process (pid {pid}); wait for "
+                    f"it to finish or use another folder for {what} (if pid {pid} is no "
+                    f"dadyn process, remove {lock})"
+                ) from None
+            lock.unlink(missing_ok=True)
+            continue
+        except OSError as exc:
+            raise _unwritable(lock.parent, exc, what) from exc
+        with os.fdopen(fd, "w", encoding="ascii") as handle:
+            handle.write(f"{os.getpid()}\n")
+        return
+    raise OutputFolderError(f"{lock.parent}: another process keeps taking {lock}; retry")
+
+
+@contextlib.contextmanager
+def output_lock(path: Path | str, *, what: str = "--out") -> Iterator[Path]:
+    """Check the output folder ``path`` and hold its lock file while the block runs.
+
+    The folder is created when missing (and removed again when the block leaves it empty);
+    a file in its place, a folder that cannot be written, or a lock held by a live process
+    is refused before the block runs. A lock left by a process that died is taken over.
+
+    Parameters
+    ----------
+    path
+        The output folder.
+    what
+        How the user names the folder (``"--out"``, ``"RUN_DIR"``), for the messages.
+
+    Yields
+    ------
+    Path
+        The folder.
+
+    Raises
+    ------
+    OutputFolderError
+        ``"runs/a is in use by another dadyn process (pid 4242); ..."``, ``"runs/a is a
+        file, not a folder; ..."`` or ``"cannot write in runs/a (Permission denied); ..."``.
+    """
+    folder = Path(path)
+    created = _make_folder(folder, what)
+    lock = folder / LOCK_FILE
+    _take_lock(lock, what)
+    try:
+        yield folder
+    finally:
+        if _lock_holder(lock) == os.getpid():
+            lock.unlink(missing_ok=True)
+        if created:
+            with contextlib.suppress(OSError):
+                folder.rmdir()

@@ -2,11 +2,14 @@
 
 Every command runs inside :class:`ErrorReportingGroup`, the root command group, so that a
 command raises the library's errors (or :class:`CliError` for a flag it cannot use) and never
-prints them itself.
+prints them itself. A failed file operation (``OSError``: permission denied, disk full, a
+read-only file system) is one line too, with the path and what to do. Ctrl-C prints where
+the command stopped (:class:`Interrupted`) and exits with status 130, as a shell expects.
 """
 
 from __future__ import annotations
 
+import errno
 import sys
 from typing import Any
 
@@ -16,7 +19,20 @@ from typer.core import TyperGroup
 from dadyn.errors import DadynError
 from dadyn.registry import PluginError
 
-__all__ = ["CliError", "ErrorReportingGroup", "is_user_error"]
+__all__ = ["CliError", "ErrorReportingGroup", "Interrupted", "is_user_error", "os_error_message"]
+
+INTERRUPTED_EXIT = 130
+"""The exit status after Ctrl-C: 128 + SIGINT, as shells report it."""
+
+_OS_FIXES = {
+    errno.EACCES: "check its permissions, or use another path",
+    errno.EPERM: "check its permissions, or use another path",
+    errno.EROFS: "the file system is read-only; use another path",
+    errno.ENOSPC: "the disk is full; free some space or use another disk",
+    errno.ENOENT: "check the path",
+    errno.ENOTDIR: "a part of the path is a file, not a folder; check the path",
+    errno.EISDIR: "it is a folder; give a file",
+}
 
 _LAZY_ERRORS = (
     ("dadyn.train", "TrainingDivergedError"),
@@ -27,6 +43,26 @@ _LAZY_ERRORS = (
 
 class CliError(DadynError):
     """A flag or argument a command cannot use (``--minutes must be positive, got -1``)."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C, with where the command stopped and what it left on disk, e.g.
+    ``"interrupted at epoch 3 of 50 (training autoencoder); nothing written"``."""
+
+
+def os_error_message(exc: OSError) -> str:
+    """A failed file operation in one line: the path, the reason and the fix.
+
+    ``"/data/runs/a/results.json: Permission denied; check its permissions, or use another
+    path"``; an error that names no file keeps its own words.
+    """
+    if exc.filename is None:
+        return str(exc)
+    fix = _OS_FIXES.get(exc.errno or 0)
+    where = str(exc.filename)
+    if exc.filename2 is not None:
+        where += f" -> {exc.filename2}"
+    return f"{where}: {exc.strerror or exc}" + (f"; {fix}" if fix else "")
 
 
 def is_user_error(exc: BaseException) -> bool:
@@ -46,14 +82,22 @@ def is_user_error(exc: BaseException) -> bool:
 
 
 class ErrorReportingGroup(TyperGroup):
-    """The root command group: prints a dadyn error as ``error: <message>`` on stderr and
-    exits with status 1, without a traceback; usage errors keep click's exit status 2."""
+    """The root command group: prints a dadyn error or a failed file operation as
+    ``error: <message>`` on stderr and exits with status 1, without a traceback; usage errors
+    keep click's exit status 2; Ctrl-C prints where it stopped and exits with 130."""
 
     def invoke(self, ctx: typer.Context) -> Any:
         try:
             return super().invoke(ctx)
+        except KeyboardInterrupt as exc:
+            typer.echo(str(exc) if isinstance(exc, Interrupted) else "interrupted", err=True)
+            raise typer.Exit(INTERRUPTED_EXIT) from None
         except Exception as exc:
-            if not is_user_error(exc):
+            if isinstance(exc, OSError):
+                message = os_error_message(exc)
+            elif is_user_error(exc):
+                message = str(exc)
+            else:
                 raise
-            typer.echo(f"error: {exc}", err=True)
+            typer.echo(f"error: {message}", err=True)
             raise typer.Exit(1) from None

@@ -15,6 +15,7 @@ from rich.markup import escape
 from rich.measure import Measurement
 from rich.table import Table
 
+from dadyn.atomic import output_lock
 from dadyn.cli.console import console
 from dadyn.importers.pipeline import FORMATS, InputFormat
 from dadyn.importers.report import ColumnReport, ImportReport
@@ -118,17 +119,18 @@ def _run(
 ) -> None:
     from dadyn.importers import import_log
 
-    result = import_log(
-        kind,
-        source,
-        mapping,
-        out,
-        robot=robot,
-        recording_id=recording_id,
-        split=split.value if split else None,  # type: ignore[arg-type]
-        force=force,
-        table_format=table_format.value,  # type: ignore[arg-type]
-    )
+    with output_lock(out):
+        result = import_log(
+            kind,
+            source,
+            mapping,
+            out,
+            robot=robot,
+            recording_id=recording_id,
+            split=split.value if split else None,  # type: ignore[arg-type]
+            force=force,
+            table_format=table_format.value,  # type: ignore[arg-type]
+        )
     report = result.report
     print_report(report, console)
     if report.dropped_rows:

@@ -36,6 +36,7 @@ class RichReporter:
             disable=not self.enabled,
         )
         self._tasks: dict[str, TaskID] = {}
+        self._ended: list[str] = []
 
     def __enter__(self) -> RichReporter:
         self.progress.start()
@@ -61,3 +62,18 @@ class RichReporter:
     def end(self, stage: str) -> None:
         task = self._tasks[stage]
         self.progress.update(task, completed=self.progress.tasks[task].total)
+        self._ended.append(stage)
+
+    def where(self) -> str | None:
+        """Where the work stands, for a message at Ctrl-C: ``"at epoch 3 of 50 (training
+        autoencoder)"``, ``"after training target-only"``, or ``None`` before any stage."""
+        open_stages = [s for s in self._tasks if s not in self._ended]
+        if open_stages:
+            stage = open_stages[-1]
+            task = self.progress.tasks[self._tasks[stage]]
+            done = int(task.completed)
+            total = int(task.total or 0)
+            return f"at epoch {min(done + 1, total)} of {total} (training {stage})"
+        if self._ended:
+            return f"after training {self._ended[-1]}"
+        return None

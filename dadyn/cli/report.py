@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from dadyn.atomic import output_lock
 from dadyn.cli.errors import CliError
 
 
@@ -22,10 +23,13 @@ def report(
     Reads results.json, results.csv, predictions.npz, embeddings.npz and manifest.json.
     """
     from dadyn.report.render import render_report
+    from dadyn.report.saved import check_run_folder
 
     if not smooth > 0:
         raise CliError(f"--smooth must be a positive number of seconds, got {smooth}")
-    written = render_report(run_dir, smooth_s=smooth)
+    check_run_folder(run_dir)
+    with output_lock(run_dir, what="RUN_DIR"):
+        written = render_report(run_dir, smooth_s=smooth)
     pngs = [p for p in written if p.suffix == ".png"]
     typer.echo(f"report: {written[1]} and {written[0]}")
     if pngs:

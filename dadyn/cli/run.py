@@ -7,7 +7,10 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from dadyn.atomic import output_lock
 from dadyn.cli.console import console
+from dadyn.cli.errors import Interrupted
+from dadyn.cli.progress import RichReporter
 
 if TYPE_CHECKING:
     from dadyn.experiment import ExperimentConfig
@@ -25,18 +28,32 @@ EpochsOpt = Annotated[int | None, typer.Option(help="Training epochs (default 50
 
 
 def _run_dir(cfg: ExperimentConfig, out: Path | None, force: bool) -> tuple[Path, str, str]:
-    """The run folder and the two robots' display names; refuses a folder with results."""
+    """The run folder and the two robots' display names; refuses a folder with a complete
+    run (an interrupted run's folder, without the completion marker, is rewritten)."""
     from dadyn.folder_robot import resolve_robot, robot_label
-    from dadyn.report.run_folder import RESULT_FILES
+    from dadyn.report.run_folder import is_complete
 
     src = robot_label(cfg.source.name, resolve_robot(cfg.source.name, cfg.source.params))
     tgt = robot_label(cfg.target.name, resolve_robot(cfg.target.name, cfg.target.params))
     run_dir = out or Path("runs") / (
         f"{src}-to-{tgt}-{cfg.aligner.name}-{cfg.encoder.name}-seed{cfg.seed}"
     )
-    if not force and any((run_dir / f).exists() for f in RESULT_FILES):
+    if not force and is_complete(run_dir):
         raise FileExistsError(f"{run_dir} already holds results; pass --force to overwrite")
     return run_dir, src, tgt
+
+
+def _interrupted(reporter: RichReporter, run_dir: Path, writing: bool) -> Interrupted:
+    """What Ctrl-C left: nothing during training; an unfinished folder during writing."""
+    from dadyn.report.run_folder import COMPLETE_FILE
+
+    if writing:
+        return Interrupted(
+            f"interrupted while writing {run_dir}; the folder is unfinished (no "
+            f"{COMPLETE_FILE}), and the same command rewrites it without --force"
+        )
+    where = reporter.where()
+    return Interrupted(f"interrupted {where or 'while loading the data'}; nothing written")
 
 
 def run(
@@ -64,7 +81,6 @@ def run(
     """Train the paper's five models and score them on the target's test recordings."""
     import time
 
-    from dadyn.cli.progress import RichReporter
     from dadyn.config_file import experiment_config
     from dadyn.experiment import run_experiment
     from dadyn.report.run_folder import write_run
@@ -83,10 +99,16 @@ def run(
     cfg = experiment_config(config, flags, override or [])
     run_dir, src_label, tgt_label = _run_dir(cfg, out, force)
     started = time.perf_counter()
-    with RichReporter(console, quiet=quiet) as reporter:
-        results = run_experiment(cfg, cache_dir=cache_dir, reporter=reporter)
-    wall = time.perf_counter() - started
-    write_run(results, run_dir, force=force, wall_time=wall)
+    reporter = RichReporter(console, quiet=quiet)
+    writing = False
+    try:
+        with output_lock(run_dir), reporter:
+            results = run_experiment(cfg, cache_dir=cache_dir, reporter=reporter)
+            wall = time.perf_counter() - started
+            writing = True
+            write_run(results, run_dir, force=force, wall_time=wall)
+    except KeyboardInterrupt:
+        raise _interrupted(reporter, run_dir, writing) from None
     console.print(
         rich_table(
             results.table,

@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from dadyn.atomic import output_lock
 from dadyn.cli.console import console
 from dadyn.cli.errors import CliError
 
@@ -31,15 +32,16 @@ def simulate(
         raise CliError(f"--minutes must be positive, got {minutes:g}")
     plugin = simulated_robot(robot)
     started = time.perf_counter()
-    paths = simulate_dataset(
-        plugin.descriptor(),
-        plugin.hydrodynamics(),
-        minutes=minutes,
-        seed=seed,
-        out_dir=out,
-        force=force,
-        workers=workers,
-    )
+    with output_lock(out):
+        paths = simulate_dataset(
+            plugin.descriptor(),
+            plugin.hydrodynamics(),
+            minutes=minutes,
+            seed=seed,
+            out_dir=out,
+            force=force,
+            workers=workers,
+        )
     table = Table(title=f"{robot}: {len(paths)} recordings in {out}")
     for col in ("recording", "split", "rows", "minutes"):
         table.add_column(col)

@@ -26,7 +26,7 @@ from dadyn.data.dataset import TransferDataset
 from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
 from dadyn.progress import NullReporter, Reporter
 from dadyn.report import compare as report
-from dadyn.report.run_folder import RESULT_FILES, write_run
+from dadyn.report.run_folder import RESULT_FILES, is_complete, write_run
 
 CellStatus = Literal["skipped", "ran", "rerun", "failed"]
 
@@ -50,9 +50,10 @@ class CompareResult:
 
 
 def is_finished(out: Path, cell: Cell) -> bool:
-    """Whether the cell's run folder holds every result file, written under its config."""
+    """Whether the cell's run folder holds a complete run (every result file, and the
+    completion marker written after them), written under its config."""
     folder = cell_dir(out, cell)
-    if not all((folder / f).is_file() for f in RESULT_FILES):
+    if not is_complete(folder) or not all((folder / f).is_file() for f in RESULT_FILES):
         return False
     try:
         manifest = json.loads((folder / "manifest.json").read_text())

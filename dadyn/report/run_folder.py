@@ -2,12 +2,15 @@
 
 The plots and reports derived from them (``plots/``, ``report.md``, ``report.html``) are then
 rendered from the written files (:mod:`dadyn.report.render`); they are always replaced.
+:data:`COMPLETE_FILE` is written last of all: a folder without it is an interrupted run's,
+which a rerun rewrites without ``--force``; a complete one is only replaced with ``--force``.
 """
 
 from __future__ import annotations
 
 import io
 import json
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -30,16 +33,33 @@ RESULT_FILES = (
     "manifest.json",
 )
 
+COMPLETE_FILE = "complete.json"
+"""The completion marker, written after every other file of the run folder: the files written
+and when. Its absence marks an unfinished (interrupted or failed) run."""
+
+
+def is_complete(out: Path) -> bool:
+    """Whether ``out`` holds a finished run: its completion marker is there."""
+    return (out / COMPLETE_FILE).is_file()
+
 
 def write_run(results: Results, out: Path, *, force: bool = False, wall_time: float = 0.0) -> Path:
     """Write table, per-recording metrics, predictions, weights and manifest into ``out``.
 
-    Then render the plots and reports from the written files (:func:`render_report`).
+    Then render the plots and reports from the written files (:func:`render_report`), and
+    last the completion marker :data:`COMPLETE_FILE`. A folder without the marker (an
+    interrupted run's) is rewritten; a complete one only with ``force``.
+
+    Raises
+    ------
+    FileExistsError
+        ``out`` holds a complete run and ``force`` is false.
     """
     out.mkdir(parents=True, exist_ok=True)
-    taken = [out / f for f in RESULT_FILES if (out / f).exists()]
-    if taken and not force:
-        raise exists_error(*taken)
+    if is_complete(out) and not force:
+        taken = [out / f for f in RESULT_FILES if (out / f).exists()]
+        raise exists_error(*(taken or [out / COMPLETE_FILE]))
+    (out / COMPLETE_FILE).unlink(missing_ok=True)
     cfg = results.config.model_dump(mode="json")
     payload = {
         "models": results.table.to_dict(orient="records"),
@@ -49,10 +69,10 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
         "dataset": results.dataset_summary,
         "wall_time_s": wall_time,
     }
-    atomic_write_text(out / "results.json", json.dumps(payload, indent=2) + "\n", force=force)
-    atomic_write_text(out / "results.csv", results.table.to_csv(index=False), force=force)
+    atomic_write_text(out / "results.json", json.dumps(payload, indent=2) + "\n", force=True)
+    atomic_write_text(out / "results.csv", results.table.to_csv(index=False), force=True)
     atomic_write_text(
-        out / "results_per_recording.csv", results.per_recording.to_csv(index=False), force=force
+        out / "results_per_recording.csv", results.per_recording.to_csv(index=False), force=True
     )
     title = (
         f"# {cfg['source']['name']} → {cfg['target']['name']}, aligner {cfg['aligner']['name']}"
@@ -60,10 +80,10 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
         "RMSE and MAE on the target's test recordings, averaged over recordings "
         "(m/s for vx, vy; rad/s for wz).\n\n"
     )
-    atomic_write_text(out / "results.md", title + markdown_table(results.table), force=force)
+    atomic_write_text(out / "results.md", title + markdown_table(results.table), force=True)
     buf = io.BytesIO()
     torch.save(results.weights, buf)
-    atomic_write_bytes(out / "weights.pt", buf.getvalue(), force=force)
+    atomic_write_bytes(out / "weights.pt", buf.getvalue(), force=True)
     buf = io.BytesIO()
     np.savez_compressed(
         buf,
@@ -73,11 +93,20 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
             for rid, arr in recs.items()
         },
     )
-    atomic_write_bytes(out / "predictions.npz", buf.getvalue(), force=force)
+    atomic_write_bytes(out / "predictions.npz", buf.getvalue(), force=True)
     buf = io.BytesIO()
     np.savez_compressed(buf, **results.embeddings)
-    atomic_write_bytes(out / "embeddings.npz", buf.getvalue(), force=force)
+    atomic_write_bytes(out / "embeddings.npz", buf.getvalue(), force=True)
     man = manifest(cfg, seed=results.config.seed, extra={"wall_time_s": wall_time})
-    atomic_write_text(out / "manifest.json", json.dumps(man, indent=2) + "\n", force=force)
+    atomic_write_text(out / "manifest.json", json.dumps(man, indent=2) + "\n", force=True)
     render_report(out)
+    done = {
+        "files": sorted(
+            str(p.relative_to(out))
+            for p in out.rglob("*")
+            if p.is_file() and not p.name.startswith(".")
+        ),
+        "completed": datetime.now(UTC).isoformat(timespec="seconds"),
+    }
+    atomic_write_text(out / COMPLETE_FILE, json.dumps(done, indent=2) + "\n")
     return out

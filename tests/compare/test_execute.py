@@ -13,6 +13,7 @@ import pytest
 from dadyn.cli import app
 from dadyn.compare import CompareError, CompareGrid, is_finished, plan, run_compare
 from dadyn.experiment import ExperimentConfig
+from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES
 from tests.compare.toy import KEYS, compare_args, runner
 
 
@@ -125,3 +126,16 @@ def test_two_workers_match_one(compared, data_dirs, tmp_path: Path) -> None:
         got = pd.read_csv(out / "cells" / key / "results.csv")
         want = pd.read_csv(ref / "cells" / key / "results.csv")
         pd.testing.assert_frame_equal(got, want)
+
+
+def test_a_cell_without_the_completion_marker_is_rerun(compared, data_dirs) -> None:
+    out, _ = compared
+    cell = plan(_cli_grid(data_dirs))[0]
+    folder = out / "cells" / cell.key
+    (folder / COMPLETE_FILE).unlink()
+    assert all((folder / f).is_file() for f in RESULT_FILES)
+    assert not is_finished(out, cell)
+    res = runner.invoke(app, compare_args(data_dirs, out), env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    assert "cells: 0 run, 1 rerun (config changed or incomplete), 3 skipped" in res.stdout
+    assert is_finished(out, cell)

@@ -1,0 +1,73 @@
+"""The completion marker: written last, a rerun into an unfinished folder needs no --force,
+and Ctrl-C while writing says what it left."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+import dadyn.experiment
+import dadyn.report.run_folder
+from dadyn.cli import app
+from dadyn.experiment import Results
+from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES, is_complete, write_run
+
+runner = CliRunner()
+
+
+def test_the_marker_lists_every_file_and_is_written_last(written_run: Path) -> None:
+    marker = written_run / COMPLETE_FILE
+    files = sorted(
+        str(p.relative_to(written_run))
+        for p in written_run.rglob("*")
+        if p.is_file() and p != marker
+    )
+    assert json.loads(marker.read_text())["files"] == files
+    assert {*RESULT_FILES, "report.md", "report.html"} <= set(files)
+    newest = max((written_run / f).stat().st_mtime_ns for f in files)
+    assert marker.stat().st_mtime_ns >= newest
+
+
+def test_an_unfinished_folder_is_rewritten_a_complete_one_refused(
+    toy_results: Results, tmp_path: Path
+) -> None:
+    out = write_run(toy_results, tmp_path / "run")
+    (out / COMPLETE_FILE).unlink()
+    (out / "results.csv").write_text("half a file")
+    write_run(toy_results, out)
+    assert is_complete(out)
+    assert (out / "results.csv").read_text() == toy_results.table.to_csv(index=False)
+    with pytest.raises(FileExistsError, match="pass --force to overwrite"):
+        write_run(toy_results, out)
+    write_run(toy_results, out, force=True)
+    assert is_complete(out)
+
+
+def test_ctrl_c_while_writing_leaves_an_unfinished_folder_a_rerun_rewrites(
+    toy_results: Results, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(dadyn.experiment, "run_experiment", lambda *a, **k: toy_results)
+    monkeypatch.setattr(dadyn.report.run_folder, "render_report", interrupted)
+    out = tmp_path / "run"
+    args = ["run", "--out", str(out), "--quiet", "--epochs", "1"]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 130
+    assert res.stderr == (
+        f"interrupted while writing {out}; the folder is unfinished (no {COMPLETE_FILE}), "
+        "and the same command rewrites it without --force\n"
+    )
+    assert (out / "results.json").is_file() and not is_complete(out)
+    monkeypatch.undo()
+    monkeypatch.setattr(dadyn.experiment, "run_experiment", lambda *a, **k: toy_results)
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert is_complete(out)
+    res = runner.invoke(app, args)
+    assert res.exit_code == 1
+    assert res.stderr == f"error: {out} already holds results; pass --force to overwrite\n"

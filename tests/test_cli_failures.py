@@ -1,0 +1,206 @@
+"""Every failure of a command is one line: output folders checked and locked before any work,
+failed file operations with their path and fix, Ctrl-C with where it stopped."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+import dadyn.experiment
+from dadyn.atomic import LOCK_FILE, output_lock
+from dadyn.cli import app
+from dadyn.cli.progress import RichReporter
+from dadyn.report.saved import REQUIRED_FILES
+
+runner = CliRunner()
+
+
+def _never_trains(*args: object, **kwargs: object) -> None:
+    raise AssertionError("training started although the output folder is unusable")
+
+
+@pytest.fixture
+def no_training(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(dadyn.experiment, "run_experiment", _never_trains)
+
+
+@pytest.fixture
+def other_process() -> Iterator[int]:
+    """The pid of a live process that is not this one."""
+    proc = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        yield proc.pid
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+def _dead_pid() -> int:
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def _locked(folder: Path, pid: int) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / LOCK_FILE).write_text(f"{pid}\n")
+    return folder
+
+
+def _run(out: Path, *extra: str):
+    return runner.invoke(app, ["run", "--out", str(out), "--quiet", "--epochs", "1", *extra])
+
+
+def _in_use(folder: Path, pid: int, what: str = "--out") -> str:
+    return (
+        f"error: {folder} is in use by another dadyn process (pid {pid}); wait for it to "
+        f"finish or use another folder for {what} (if pid {pid} is no dadyn process, remove "
+        f"{folder / LOCK_FILE})\n"
+    )
+
+
+def test_run_refuses_an_out_that_is_a_file(tmp_path: Path, no_training) -> None:
+    (tmp_path / "taken").write_text("not a folder")
+    res = _run(tmp_path / "taken")
+    assert res.exit_code == 1
+    assert res.stderr == (
+        f"error: {tmp_path / 'taken'} is a file, not a folder; use a folder for --out\n"
+    )
+    res = _run(tmp_path / "taken" / "run")
+    assert res.exit_code == 1
+    assert res.stderr == (
+        f"error: {tmp_path / 'taken'} is a file, not a folder; use a folder for --out\n"
+    )
+
+
+def test_run_refuses_an_out_it_cannot_create(no_training) -> None:
+    res = _run(Path("/sys/dadyn-no-such-folder/run"))
+    assert res.exit_code == 1
+    assert re.fullmatch(
+        r"error: cannot create /sys/dadyn-no-such-folder/run \((Operation not permitted|"
+        r"Permission denied)\); use a folder you can write to for --out\n",
+        res.stderr,
+    ), res.stderr
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_run_refuses_a_read_only_out(tmp_path: Path, no_training) -> None:
+    out = tmp_path / "ro"
+    out.mkdir()
+    out.chmod(0o555)
+    try:
+        res = _run(out)
+    finally:
+        out.chmod(0o755)
+    assert res.exit_code == 1
+    assert res.stderr == (
+        f"error: cannot write in {out} (Permission denied); make it writable or use another "
+        "folder for --out\n"
+    )
+
+
+def test_a_second_run_on_one_out_is_refused_with_the_first_ones_pid(
+    tmp_path: Path, no_training, other_process: int
+) -> None:
+    out = _locked(tmp_path / "run", other_process)
+    res = _run(out)
+    assert res.exit_code == 1
+    assert res.stderr == _in_use(out, other_process)
+    assert (out / LOCK_FILE).read_text() == f"{other_process}\n"
+
+
+def test_a_lock_left_by_a_dead_process_is_taken_over(tmp_path: Path) -> None:
+    out = _locked(tmp_path / "run", _dead_pid())
+    with output_lock(out) as folder:
+        assert (folder / LOCK_FILE).read_text() == f"{os.getpid()}\n"
+        with (
+            pytest.raises(ValueError, match=re.escape(f"(pid {os.getpid()})")),
+            output_lock(out),
+        ):
+            pass
+    assert not (out / LOCK_FILE).exists()
+    assert out.is_dir()
+
+
+def test_a_folder_made_for_a_failed_command_is_removed_again(tmp_path: Path) -> None:
+    out = tmp_path / "new" / "run"
+    with pytest.raises(RuntimeError), output_lock(out):
+        assert out.is_dir()
+        raise RuntimeError("failed")
+    assert not out.exists()
+
+
+def test_import_simulate_and_report_refuse_a_locked_folder(
+    tmp_path: Path, other_process: int
+) -> None:
+    out = _locked(tmp_path / "out", other_process)
+    (tmp_path / "log.csv").write_text("t,x\n0,1\n")
+    (tmp_path / "map.toml").write_text("")
+    commands = {
+        "import": ["import", "csv", str(tmp_path / "log.csv"), "--mapping",
+                   str(tmp_path / "map.toml"), "--out", str(out)],
+        "simulate": ["simulate", "microcat", "--minutes", "0.5", "--out", str(out)],
+    }  # fmt: skip
+    for name, args in commands.items():
+        res = runner.invoke(app, args)
+        assert res.exit_code == 1, name
+        assert res.stderr == _in_use(out, other_process), name
+    for f in REQUIRED_FILES:
+        (out / f).write_text("{}")
+    res = runner.invoke(app, ["report", str(out)])
+    assert res.exit_code == 1
+    assert res.stderr == _in_use(out, other_process, "RUN_DIR")
+
+
+def test_an_os_error_is_one_line_with_the_path_and_the_fix(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    cache = tmp_path / "cache" / "ucat"
+
+    def denied(*args: object, **kwargs: object) -> None:
+        raise PermissionError(13, "Permission denied", str(cache))
+
+    monkeypatch.setattr(dadyn.experiment, "run_experiment", denied)
+    res = _run(tmp_path / "run")
+    assert res.exit_code == 1
+    assert res.stderr == (
+        f"error: {cache}: Permission denied; check its permissions, or use another path\n"
+    )
+    assert not (tmp_path / "run").exists()
+
+
+def _interrupted_in_training(*args: object, reporter: RichReporter, **kwargs: object) -> None:
+    reporter.start("autoencoder", 2)
+    reporter.advance("autoencoder")
+    reporter.end("autoencoder")
+    reporter.start("target-only", 50)
+    reporter.advance("target-only")
+    reporter.advance("target-only")
+    raise KeyboardInterrupt
+
+
+def test_ctrl_c_in_training_says_the_epoch_and_that_nothing_was_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(dadyn.experiment, "run_experiment", _interrupted_in_training)
+    res = _run(tmp_path / "run")
+    assert res.exit_code == 130
+    assert res.stderr == ("interrupted at epoch 3 of 50 (training target-only); nothing written\n")
+    assert not (tmp_path / "run").exists()
+
+
+def test_ctrl_c_before_training_says_so(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    def interrupted(*args: object, **kwargs: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(dadyn.experiment, "run_experiment", interrupted)
+    res = _run(tmp_path / "run")
+    assert res.exit_code == 130
+    assert res.stderr == "interrupted while loading the data; nothing written\n"
