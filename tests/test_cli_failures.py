@@ -137,7 +137,7 @@ def test_a_folder_made_for_a_failed_command_is_removed_again(tmp_path: Path) -> 
     assert not out.exists()
 
 
-def test_import_simulate_and_report_refuse_a_locked_folder(
+def test_import_simulate_compare_and_report_refuse_a_locked_folder(
     tmp_path: Path, other_process: int
 ) -> None:
     out = _locked(tmp_path / "out", other_process)
@@ -147,6 +147,7 @@ def test_import_simulate_and_report_refuse_a_locked_folder(
         "import": ["import", "csv", str(tmp_path / "log.csv"), "--mapping",
                    str(tmp_path / "map.toml"), "--out", str(out)],
         "simulate": ["simulate", "microcat", "--minutes", "0.5", "--out", str(out)],
+        "compare": ["compare", "--out", str(out), "--epochs", "1"],
     }  # fmt: skip
     for name, args in commands.items():
         res = runner.invoke(app, args)

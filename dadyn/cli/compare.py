@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 from rich.table import Table
 
+from dadyn.atomic import output_lock
 from dadyn.cli.console import console
 from dadyn.cli.errors import CliError
 from dadyn.cli.run import CacheOpt, EpochsOpt, QuietOpt, SourceOpt, TargetOpt
@@ -209,7 +210,7 @@ def compare(
     cells = plan(grid)
     first = cells[0].config
     folder = out or Path("runs") / f"compare-{first.source.name}-to-{first.target.name}"
-    with RichReporter(console, quiet=quiet) as reporter:
+    with output_lock(folder), RichReporter(console, quiet=quiet) as reporter:
         result = run_compare(cells, folder, workers=workers, cache_dir=cache_dir, reporter=reporter)
     _print_result(result, folder)
     if result.errors:
