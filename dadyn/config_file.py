@@ -91,7 +91,7 @@ def build_model(model: type[M], data: dict[str, Any], what: str) -> M:
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise ConfigFileError(validation_message(exc, what)) from exc
+        raise ConfigFileError(validation_message(exc, what, model)) from exc
 
 
 def experiment_config_data(

@@ -148,18 +148,19 @@ def validation_issues(
     """One :class:`Issue` per pydantic error, located by TOML key path below ``prefix``.
 
     The offending value is quoted (``(got -1)``) unless the field is missing or a validator
-    wrote the message; unknown keys get a "did you mean" when ``model`` is given and a field
-    name is close.
+    wrote the message; an unknown key gets a "did you mean" instead when ``model`` is given
+    and a field name is close.
     """
     issues = []
     for err in exc.errors(include_url=False):
         loc = [p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-"))]
         message = err["msg"].removeprefix("Value error, ")
+        close = []
         if err["type"] == "extra_forbidden" and model is not None and loc:
             names = _fields_at(model, loc[:-1])
             close = difflib.get_close_matches(str(loc[-1]), names, n=1, cutoff=0.6)
-            if close:
-                message += f" (did you mean {close[0]!r}?)"
+        if close:
+            message += f" (did you mean {close[0]!r}?)"
         elif err["type"] not in ("missing", "value_error", "assertion_error"):
             message += f" (got {_short(err['input'])})"
         issues.append(Issue(source, format_loc(loc, prefix), message))

@@ -276,7 +276,9 @@ class Registry:
             return cls.Config.model_validate(dict(params or {}))
         except ValidationError as exc:
             what = f"invalid parameters for {self.kind} plugin {name!r}"
-            raise PluginConfigError(validation_message(exc, what, prefix=f"{loc}.params")) from exc
+            raise PluginConfigError(
+                validation_message(exc, what, cls.Config, prefix=f"{loc}.params")
+            ) from exc
 
     def create(self, name: str, params: Mapping[str, Any] | None = None, **kwargs: Any) -> Any:
         """Load, validate ``params`` and build the plugin through ``from_config``."""

@@ -17,7 +17,9 @@ import dadyn.experiment
 from dadyn.atomic import LOCK_FILE, output_lock
 from dadyn.cli import app
 from dadyn.cli.progress import RichReporter
+from dadyn.data.dataset import TransferDataset
 from dadyn.report.saved import REQUIRED_FILES
+from tests.method.conftest import toy_data, toy_recordings  # noqa: F401
 
 runner = CliRunner()
 
@@ -28,7 +30,15 @@ def _never_trains(*args: object, **kwargs: object) -> None:
 
 @pytest.fixture
 def no_training(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(dadyn.experiment, "load_dataset", _never_trains)
     monkeypatch.setattr(dadyn.experiment, "run_experiment", _never_trains)
+
+
+@pytest.fixture
+def toy_run(monkeypatch: pytest.MonkeyPatch, toy_data: TransferDataset) -> pytest.MonkeyPatch:  # noqa: F811
+    """``dadyn run`` loads the toy robots' data instead of simulating."""
+    monkeypatch.setattr(dadyn.experiment, "load_dataset", lambda *a, **k: toy_data)
+    return monkeypatch
 
 
 @pytest.fixture
@@ -168,7 +178,7 @@ def test_an_os_error_is_one_line_with_the_path_and_the_fix(
     def denied(*args: object, **kwargs: object) -> None:
         raise PermissionError(13, "Permission denied", str(cache))
 
-    monkeypatch.setattr(dadyn.experiment, "run_experiment", denied)
+    monkeypatch.setattr(dadyn.experiment, "load_dataset", denied)
     res = _run(tmp_path / "run")
     assert res.exit_code == 1
     assert res.stderr == (
@@ -188,9 +198,9 @@ def _interrupted_in_training(*args: object, reporter: RichReporter, **kwargs: ob
 
 
 def test_ctrl_c_in_training_says_the_epoch_and_that_nothing_was_written(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, toy_run: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(dadyn.experiment, "run_experiment", _interrupted_in_training)
+    toy_run.setattr(dadyn.experiment, "run_experiment", _interrupted_in_training)
     res = _run(tmp_path / "run")
     assert res.exit_code == 130
     assert res.stderr == ("interrupted at epoch 3 of 50 (training target-only); nothing written\n")
@@ -201,7 +211,39 @@ def test_ctrl_c_before_training_says_so(tmp_path: Path, monkeypatch: pytest.Monk
     def interrupted(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(dadyn.experiment, "run_experiment", interrupted)
+    monkeypatch.setattr(dadyn.experiment, "load_dataset", interrupted)
     res = _run(tmp_path / "run")
     assert res.exit_code == 130
     assert res.stderr == "interrupted while loading the data; nothing written\n"
+
+
+def test_a_window_config_that_leaves_too_few_windows_is_refused_or_warned(
+    tmp_path: Path,
+    toy_recordings,  # noqa: F811
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from dadyn.data.dataset import build_dataset
+    from dadyn.data.windows import WindowConfig
+    from dadyn.experiment import ExperimentConfig
+
+    def load(config: ExperimentConfig, cache_dir: Path | None = None) -> TransferDataset:
+        assert isinstance(config.window, WindowConfig)
+        src, tgt = toy_recordings
+        return build_dataset(src, tgt, window=config.window, source_name="ucat",
+                             target_name="microcat")  # fmt: skip
+
+    monkeypatch.setattr(dadyn.experiment, "load_dataset", load)
+    monkeypatch.setattr(dadyn.experiment, "run_experiment", _never_trains)
+    res = _run(tmp_path / "run", "-o", "window.stride=100000")
+    assert res.exit_code == 1
+    assert res.stderr == (
+        "error: window.stride=100000 with window.length=50 leaves 2 training windows of ucat, "
+        "fewer than 16; lower window.stride or window.length, or give more training data\n"
+    )
+    res = _run(tmp_path / "run", "-o", "window.stride=2", "-o", "train.batch_size=5000")
+    assert res.exit_code == 1
+    assert res.stderr.splitlines()[0] == (
+        "warning: window.stride=2 with window.length=50 leaves 1442 training windows of ucat, "
+        "fewer than one batch (train.batch_size=5000): each epoch is one small step"
+    )
+    assert "training started" in str(res.exception)

@@ -44,7 +44,7 @@ def test_bad_configs_are_located() -> None:
         experiment_config(None, {"train.epochs": None}, ["train.lamda_dyn=0", "seed=x"])
     assert str(info.value) == (
         "invalid experiment config:\n"
-        "  train.lamda_dyn: Extra inputs are not permitted (got 0)\n"
+        "  train.lamda_dyn: Extra inputs are not permitted (did you mean 'lambda_dyn'?)\n"
         "  seed: Input should be a valid integer, unable to parse string as an integer "
         "(got 'x')"
     )
@@ -60,3 +60,27 @@ def test_bad_configs_are_located() -> None:
         ConfigFileError, match=re.escape("override 'train.epochs' is not of the form key=value")
     ):
         experiment_config_data(None, {}, ["train.epochs"])
+
+
+@pytest.mark.parametrize(
+    ("override", "line"),
+    [
+        ("trian.epochs=3", "trian: Extra inputs are not permitted (did you mean 'train'?)"),
+        ("train.epohcs=3", "train.epohcs: Extra inputs are not permitted (did you mean 'epochs'?)"),
+        ("windw.stride=3", "windw: Extra inputs are not permitted (did you mean 'window'?)"),
+        ("train.zzz=3", "train.zzz: Extra inputs are not permitted (got 3)"),
+        (
+            "aligner.params.bandwith=1",
+            "aligner.params.bandwith: Extra inputs are not permitted (did you mean 'bandwidth'?)",
+        ),
+        ("seed=-1", "seed: Input should be greater than or equal to 0 (got -1)"),
+        (
+            "target.params.seed=-1",
+            "target.params.seed: Input should be greater than or equal to 0 (got -1)",
+        ),
+    ],
+)
+def test_unknown_keys_get_a_close_match_and_bad_seeds_their_key(override: str, line: str) -> None:
+    with pytest.raises(DadynError) as info:
+        experiment_config(None, {}, [override])
+    assert str(info.value) == f"invalid experiment config:\n  {line}"

@@ -9,10 +9,11 @@ import typer
 
 from dadyn.atomic import output_lock
 from dadyn.cli.console import console
-from dadyn.cli.errors import Interrupted
+from dadyn.cli.errors import CliError, Interrupted
 from dadyn.cli.progress import RichReporter
 
 if TYPE_CHECKING:
+    from dadyn.data.dataset import TransferDataset
     from dadyn.experiment import ExperimentConfig
 
 ConfigOpt = Annotated[
@@ -41,6 +42,33 @@ def _run_dir(cfg: ExperimentConfig, out: Path | None, force: bool) -> tuple[Path
     if not force and is_complete(run_dir):
         raise FileExistsError(f"{run_dir} already holds results; pass --force to overwrite")
     return run_dir, src, tgt
+
+
+MIN_TRAIN_WINDOWS = 16
+"""Fewer training windows of a robot than this are refused: no model learns from them."""
+
+
+def _check_windows(cfg: ExperimentConfig, data: TransferDataset) -> None:
+    """Refuse a window config that leaves a robot a handful of training windows
+    (``-o window.stride=100000`` leaves 4), and warn when it leaves less than one batch."""
+    batch = cfg.train.batch_size
+    for domain in (data.source, data.target):
+        n = len(domain.splits["train"])
+        what = (
+            f"window.stride={cfg.window.stride} with window.length={cfg.window.length} "
+            f"leaves {n} training windows of {domain.robot}"
+        )
+        if n < MIN_TRAIN_WINDOWS:
+            raise CliError(
+                f"{what}, fewer than {MIN_TRAIN_WINDOWS}; lower window.stride or "
+                "window.length, or give more training data"
+            )
+        if n < batch:
+            typer.echo(
+                f"warning: {what}, fewer than one batch (train.batch_size={batch}): each "
+                "epoch is one small step",
+                err=True,
+            )
 
 
 def _interrupted(reporter: RichReporter, run_dir: Path, writing: bool) -> Interrupted:
@@ -82,7 +110,7 @@ def run(
     import time
 
     from dadyn.config_file import experiment_config
-    from dadyn.experiment import run_experiment
+    from dadyn.experiment import load_dataset, run_experiment
     from dadyn.report.run_folder import write_run
     from dadyn.report.tables import rich_table
 
@@ -103,7 +131,9 @@ def run(
     writing = False
     try:
         with output_lock(run_dir), reporter:
-            results = run_experiment(cfg, cache_dir=cache_dir, reporter=reporter)
+            data = load_dataset(cfg, cache_dir)
+            _check_windows(cfg, data)
+            results = run_experiment(cfg, data=data, cache_dir=cache_dir, reporter=reporter)
             wall = time.perf_counter() - started
             writing = True
             write_run(results, run_dir, force=force, wall_time=wall)

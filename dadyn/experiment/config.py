@@ -50,7 +50,7 @@ class ExperimentConfig(BaseModel):
         "each robot's velocities over its own fin-tip speed and 2πf "
         "(dadyn.data.label_scale), rescaled for the target from its commands alone",
     )
-    seed: int = 0
+    seed: int = Field(default=0, ge=0)
 
     @field_validator("baseline_encoder", mode="before")
     @classmethod

@@ -20,7 +20,7 @@ class SimulatedRobotConfig(PluginConfig):
     data_dir: Path | None = Field(
         default=None, description="read canonical recordings from here instead of simulating"
     )
-    seed: int = Field(default=0, description="simulator seed of the default dataset")
+    seed: int = Field(default=0, ge=0, description="simulator seed of the default dataset")
     minutes: float = Field(default=20.0, gt=0, description="minutes of training data")
 
 

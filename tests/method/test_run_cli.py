@@ -103,7 +103,7 @@ def test_config_file_and_bad_keys(data_dirs, tmp_path: Path) -> None:
     assert res.exit_code == 1
     assert res.stderr.strip() == (
         "error: invalid experiment config:\n"
-        "  train.lamda_dyn: Extra inputs are not permitted (got 0.0)"
+        "  train.lamda_dyn: Extra inputs are not permitted (did you mean 'lambda_dyn'?)"
     )
     bad = tmp_path / "exp.yaml"
     bad.write_text("train: [1, 2\n")

@@ -12,6 +12,7 @@ from typer.testing import CliRunner
 import dadyn.experiment
 import dadyn.report.run_folder
 from dadyn.cli import app
+from dadyn.data.dataset import TransferDataset
 from dadyn.experiment import Results
 from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES, is_complete, write_run
 
@@ -47,11 +48,15 @@ def test_an_unfinished_folder_is_rewritten_a_complete_one_refused(
 
 
 def test_ctrl_c_while_writing_leaves_an_unfinished_folder_a_rerun_rewrites(
-    toy_results: Results, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    toy_data: TransferDataset,
+    toy_results: Results,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     def interrupted(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
+    monkeypatch.setattr(dadyn.experiment, "load_dataset", lambda *a, **k: toy_data)
     monkeypatch.setattr(dadyn.experiment, "run_experiment", lambda *a, **k: toy_results)
     monkeypatch.setattr(dadyn.report.run_folder, "render_report", interrupted)
     out = tmp_path / "run"
@@ -64,6 +69,7 @@ def test_ctrl_c_while_writing_leaves_an_unfinished_folder_a_rerun_rewrites(
     )
     assert (out / "results.json").is_file() and not is_complete(out)
     monkeypatch.undo()
+    monkeypatch.setattr(dadyn.experiment, "load_dataset", lambda *a, **k: toy_data)
     monkeypatch.setattr(dadyn.experiment, "run_experiment", lambda *a, **k: toy_results)
     res = runner.invoke(app, args)
     assert res.exit_code == 0, res.output
