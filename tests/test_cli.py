@@ -141,6 +141,23 @@ def test_recordings_validate_ok_and_bad(tmp_path) -> None:
     assert res.stderr.strip().endswith("error: 1 of 2 recording(s) failed validation")
 
 
+def test_recordings_validate_refuses_what_reading_for_a_run_refuses(tmp_path) -> None:
+    from dadyn.data.io import read_recording
+    from tests.data.factory import canonical_recording
+
+    _write(tmp_path, canonical_recording("one", n_rows=1), "one.parquet")
+    res = invoke("recordings", "validate", str(tmp_path / "one.parquet"))
+    assert res.exit_code == 1
+    line = (
+        f"{tmp_path / 'one.parquet'}: the table has 1 row; a recording needs at least 2 "
+        "(one time step)"
+    )
+    assert line in res.stderr
+    with pytest.raises(RecordingError) as err:
+        read_recording(tmp_path / "one.parquet")
+    assert str(err.value) == line
+
+
 def test_recordings_validate_fin_count_against_robot(tmp_path) -> None:
     from tests.data.factory import canonical_recording
 

@@ -39,6 +39,8 @@ __all__ = [
 
 SAMPLE_RATE_TOLERANCE = 0.01
 """Largest relative difference between the median time step and ``1 / sample_rate``."""
+MIN_ROWS = 2
+"""The fewest rows of a recording: one time step, which labels and windows need."""
 
 
 class RecordingError(DadynError):
@@ -122,13 +124,13 @@ def validate_table(
 ) -> list[Issue]:
     """Check a table against the canonical recording format.
 
-    Checks, in this order: duplicated column names; unknown columns; missing sensor columns;
-    fin columns (``fin{i}_amp`` and ``fin{i}_offset`` for every fin 1..n, no gaps); the
-    frequency (``fin_freq`` or ``fin{i}_freq`` for every fin, not both); the fin count against
-    ``n_fins``; per column, a real numeric dtype (not bool, not complex) and finite values
-    (sensor, fin and frequency columns must be finite; labels, poses and diagnostics may be NaN
-    but not infinite); ``time`` strictly increasing; the median time step against
-    ``1 / sample_rate`` within 1 %.
+    Checks, in this order: at least :data:`MIN_ROWS` rows; duplicated column names; unknown
+    columns; missing sensor columns; fin columns (``fin{i}_amp`` and ``fin{i}_offset`` for
+    every fin 1..n, no gaps); the frequency (``fin_freq`` or ``fin{i}_freq`` for every fin, not
+    both); the fin count against ``n_fins``; per column, a real numeric dtype (not bool, not
+    complex) and finite values (sensor, fin and frequency columns must be finite; labels, poses
+    and diagnostics may be NaN but not infinite); ``time`` strictly increasing; the median
+    time step against ``1 / sample_rate`` within 1 %.
 
     Parameters
     ----------
@@ -168,6 +170,11 @@ def validate_table(
 
     if len(table) == 0:
         add("the table has no rows")
+    elif len(table) < MIN_ROWS:
+        add(
+            f"the table has {_plural(len(table), 'row')}; a recording needs at least {MIN_ROWS} "
+            "(one time step)"
+        )
 
     _check_names(add, counts, max(n_found, n_fins or 0, 1))
     _check_fin_columns(add, present, n_found, n_fins)

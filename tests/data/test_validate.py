@@ -319,6 +319,14 @@ def test_empty_table() -> None:
     assert messages(table, sample_rate=50.0) == [f"{SRC}: the table has no rows"]
 
 
+def test_a_one_row_table_is_refused() -> None:
+    table = canonical_table().iloc[:1]
+    assert messages(table, sample_rate=50.0) == [
+        f"{SRC}: the table has 1 row; a recording needs at least 2 (one time step)"
+    ]
+    assert messages(canonical_table().iloc[:2], sample_rate=50.0) == []
+
+
 def test_problems_are_all_reported_together() -> None:
     table = canonical_table(n_fins=3).drop(columns=["pressure", "fin_freq"])
     table["extra"] = 0.0
