@@ -479,7 +479,7 @@ def _column_report(name: str, col: _Column) -> ColumnReport:
         kind=col.kind,  # type: ignore[arg-type]
         rate_in=None if constant else _rate_in(s),
         samples_in=0 if constant else s.samples_in,
-        missing_in=0 if constant else int(np.isnan(s.values).sum()),
+        missing_in=0 if constant else int((~np.isfinite(s.values)).sum()),
         dropped=0 if constant else s.dropped_in + c.dropped,
         exact=c.exact,
         interpolated=c.interpolated,

@@ -26,7 +26,7 @@ class ColumnReport(BaseModel):
     kind: ColumnKind = Field(description="how it was resampled")
     rate_in: float | None = Field(description="median source sample rate [Hz]")
     samples_in: int = Field(description="source rows or messages")
-    missing_in: int = Field(description="source samples without a value (NaN)")
+    missing_in: int = Field(description="source samples without a value (NaN or ±inf)")
     dropped: int = Field(
         description="source samples that reach no output row (duplicates, outside the span, "
         "a second frame on one row, incomplete frames)"

@@ -86,9 +86,10 @@ def test_exact_duplicate_rows_are_dropped_and_counted(lab: Path) -> None:
     assert (roll.samples_in, roll.dropped) == (2002, 3)
 
 
-def test_a_nan_burst_longer_than_max_gap(lab: Path) -> None:
+@pytest.mark.parametrize("missing", [np.nan, np.inf, -np.inf])
+def test_a_nan_or_inf_burst_longer_than_max_gap(lab: Path, missing: float) -> None:
     frame = lab_log()
-    frame.loc[200:349, "gx"] = np.nan
+    frame.loc[200:349, "gx"] = missing
     path = _write(lab, "burst", frame)
     assert _fails(path, lab / "map.toml") == (
         f"{path}: column 'gx', rows 200–349 (lines 202–351): 150 missing values in a row "
