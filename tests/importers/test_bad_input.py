@@ -287,3 +287,43 @@ def test_an_empty_file(lab: Path) -> None:
     path = lab / "empty.csv"
     path.write_bytes(b"")
     assert _fails(path, lab / "map.toml") == f"{path}: the file is empty"
+
+
+def _edit_lines(lab: Path, name: str, edit: Callable[[list[str]], None]) -> Path:
+    lines = (lab / "lab.csv").read_text().splitlines(keepends=True)
+    edit(lines)
+    path = lab / f"{name}.csv"
+    path.write_text("".join(lines))
+    return path
+
+
+def _cut(lines: list[str], *indices: int) -> None:
+    for i in indices:
+        lines[i] = ",".join(lines[i].split(",")[:4]) + "\n"
+
+
+def test_a_csv_line_cut_short_mid_file_is_warned_with_its_line(lab: Path) -> None:
+    path = _edit_lines(lab, "short", lambda lines: _cut(lines, 500))
+    result = _imports(path, lab / "map.toml")
+    assert result.report.warnings == [
+        "line 501: 4 of 23 fields (the line is cut short): its missing fields are NaN"
+    ]
+    gyro = next(c for c in result.report.columns if c.column == "gyro_x")
+    assert gyro.missing_in == 1
+    many = _edit_lines(lab, "shorter", lambda lines: _cut(lines, *range(100, 1100, 100)))
+    assert _imports(many, lab / "map.toml").report.warnings == [
+        "lines 101, 201, 301, 401, 501 and 5 more: fewer fields than the header's 23 (the "
+        "lines are cut short): their missing fields are NaN"
+    ]
+
+
+def test_a_csv_line_with_extra_fields_is_refused(lab: Path) -> None:
+    def extra(lines: list[str]) -> None:
+        lines[600] = lines[600].rstrip("\n") + ",1.0,2.0\n"
+
+    path = _edit_lines(lab, "extra", extra)
+    assert _fails(path, lab / "map.toml") == (
+        f"{path}: line 601: more fields than the header's 23: a field separator too many or a "
+        "column without a header name, so the columns after it may be shifted; fix the "
+        "line(s) or the header"
+    )
