@@ -226,7 +226,7 @@ def test_a_window_config_that_leaves_too_few_windows_is_refused_or_warned(
     from dadyn.data.windows import WindowConfig
     from dadyn.experiment import ExperimentConfig
 
-    def load(config: ExperimentConfig, cache_dir: Path | None = None) -> TransferDataset:
+    def load(config: ExperimentConfig) -> TransferDataset:
         assert isinstance(config.window, WindowConfig)
         src, tgt = toy_recordings
         return build_dataset(src, tgt, window=config.window, source_name="ucat",

@@ -20,7 +20,11 @@ ConfigOpt = Annotated[
     Path | None, typer.Option("--config", help="Experiment config (TOML, JSON or YAML).")
 ]
 CacheOpt = Annotated[
-    Path | None, typer.Option(help="Simulated-data cache (default ~/.cache/dadyn).")
+    Path | None,
+    typer.Option(
+        help="Simulated-data cache of the simulated robots (default $DADYN_CACHE_DIR/sim, "
+        "else ~/.cache/dadyn/sim); the same as -o source.params.cache_dir=... for each."
+    ),
 ]
 QuietOpt = Annotated[bool, typer.Option(help="No progress bars.")]
 SourceOpt = Annotated[str | None, typer.Option(help="Source robot (default ucat).")]
@@ -124,16 +128,16 @@ def run(
         "train.epochs": epochs,
         "seed": seed,
     }
-    cfg = experiment_config(config, flags, override or [])
+    cfg = experiment_config(config, flags, override or [], cache_dir=cache_dir)
     run_dir, src_label, tgt_label = _run_dir(cfg, out, force)
     started = time.perf_counter()
     reporter = RichReporter(console, quiet=quiet)
     writing = False
     try:
         with output_lock(run_dir), reporter:
-            data = load_dataset(cfg, cache_dir)
+            data = load_dataset(cfg)
             _check_windows(cfg, data)
-            results = run_experiment(cfg, data=data, cache_dir=cache_dir, reporter=reporter)
+            results = run_experiment(cfg, data=data, reporter=reporter)
             wall = time.perf_counter() - started
             writing = True
             write_run(results, run_dir, force=force, wall_time=wall)

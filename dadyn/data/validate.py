@@ -168,13 +168,7 @@ def validate_table(
     unique = list(dict.fromkeys(names))
     n_found = count_fins(unique)
 
-    if len(table) == 0:
-        add("the table has no rows")
-    elif len(table) < MIN_ROWS:
-        add(
-            f"the table has {_plural(len(table), 'row')}; a recording needs at least {MIN_ROWS} "
-            "(one time step)"
-        )
+    _check_rows(add, len(table))
 
     _check_names(add, counts, max(n_found, n_fins or 0, 1))
     _check_fin_columns(add, present, n_found, n_fins)
@@ -195,6 +189,17 @@ def validate_table(
     if time is not None and len(time) >= 2:
         _check_time(add, time, sample_rate)
     return found.problems
+
+
+def _check_rows(add: _Add, n_rows: int) -> None:
+    """At least :data:`MIN_ROWS` rows."""
+    if n_rows == 0:
+        add("the table has no rows")
+    elif n_rows < MIN_ROWS:
+        add(
+            f"the table has {_plural(n_rows, 'row')}; a recording needs at least {MIN_ROWS} "
+            "(one time step)"
+        )
 
 
 def _check_names(add: _Add, counts: Counter[str], vocabulary_fins: int) -> None:
