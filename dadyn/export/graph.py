@@ -1,0 +1,116 @@
+"""The exported graph: raw canonical samples in, body velocity in SI units out.
+
+``RawWindowModel`` holds every step between the robot's sensors and its estimate, so nothing
+of dadyn is needed beside it: the features of :mod:`dadyn.data.features` (yaw left out,
+offsets as sin/cos), the feature scaling fitted on the run's training recordings, the encoder,
+the head, and the way back to SI units. Feature construction and scaling run in float64, as
+the run's own pipeline does, and the result is cast to float32 before the encoder.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import torch
+from torch import nn
+
+from dadyn.data.schema import SENSOR_COLUMNS, fin_columns, fin_indices
+
+_TRIG = re.compile(r"(sin|cos)\((.+)\)")
+
+
+def input_columns(feature_names: list[str]) -> list[str]:
+    """The raw canonical columns ``feature_names`` are built from, in canonical order."""
+    needed = {m.group(2) if (m := _TRIG.fullmatch(f)) else f for f in feature_names}
+    per_fin = "fin_freq" not in needed
+    order = [*SENSOR_COLUMNS, *fin_columns(max(fin_indices(needed) or [1]), per_fin_freq=per_fin)]
+    missing = sorted(needed - set(order))
+    if missing:
+        raise ValueError(f"features {missing} are not built from canonical columns")
+    return [c for c in order if c in needed]
+
+
+class RawFeatures(nn.Module):
+    """(B, T, C) raw samples (float64) → (B, T, F) scaled features (float32).
+
+    The features are gathered from ``[raw, sin(raw[offsets]), cos(raw[offsets])]`` by one
+    index, in ``feature_names`` order, then standardised by the training ``mean`` and
+    ``scale`` (``(f − mean) / scale``, as :class:`sklearn.preprocessing.StandardScaler`).
+    """
+
+    def __init__(
+        self, columns: list[str], feature_names: list[str], mean: np.ndarray, scale: np.ndarray
+    ) -> None:
+        super().__init__()
+        trig = [c for f in feature_names if (m := _TRIG.fullmatch(f)) and (c := m.group(2))]
+        trig_cols = list(dict.fromkeys(trig))
+        pos = {c: k for k, c in enumerate(columns)}
+        n, m = len(columns), len(trig_cols)
+        gather = []
+        for f in feature_names:
+            match = _TRIG.fullmatch(f)
+            if match is None:
+                gather.append(pos[f])
+            else:
+                k = trig_cols.index(match.group(2))
+                gather.append(n + k if match.group(1) == "sin" else n + m + k)
+        self.register_buffer("trig_index", torch.tensor([pos[c] for c in trig_cols]))
+        self.register_buffer("gather", torch.tensor(gather))
+        self.register_buffer("mean", torch.from_numpy(np.asarray(mean, np.float64)))
+        self.register_buffer("scale", torch.from_numpy(np.asarray(scale, np.float64)))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        angles = x[..., self.trig_index]
+        pool = torch.cat([x, torch.sin(angles), torch.cos(angles)], dim=-1)
+        return ((pool[..., self.gather] - self.mean) / self.scale).float()
+
+
+class AffineHead(nn.Module):
+    """``y = z W^T + b`` in float64: a linear probe folded into one layer, or a regressor's
+    last layer with its label de-standardisation, times the target's label scale."""
+
+    def __init__(self, weight: np.ndarray, bias: np.ndarray) -> None:
+        super().__init__()
+        self.register_buffer("weight", torch.from_numpy(np.asarray(weight, np.float64)))
+        self.register_buffer("bias", torch.from_numpy(np.asarray(bias, np.float64)))
+
+    def forward(self, z: torch.Tensor) -> torch.Tensor:
+        return (z.double() @ self.weight.T + self.bias).float()
+
+
+class RawWindowModel(nn.Module):
+    """(B, T, C) raw canonical samples (float64) → (B, 3) ``vx, vy, wz`` (float32, SI)."""
+
+    def __init__(self, features: RawFeatures, encoder: nn.Module, head: nn.Module) -> None:
+        super().__init__()
+        self.features = features
+        self.encoder = encoder
+        self.head = head
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.head(self.encoder(self.features(x)))
+
+
+def probe_head(
+    mean: np.ndarray, scale: np.ndarray, coef: np.ndarray, intercept: np.ndarray, out: np.ndarray
+) -> AffineHead:
+    """A standardise-then-ridge probe as one affine map, times the label scale ``out``.
+
+    ``((z − mean) / scale) C^T + c`` is ``z (C / scale)^T + (c − C · mean / scale)``.
+    """
+    coef = np.asarray(coef, np.float64)
+    w = coef / np.asarray(scale, np.float64)
+    b = np.asarray(intercept, np.float64) - w @ np.asarray(mean, np.float64)
+    out = np.asarray(out, np.float64)
+    return AffineHead(w * out[:, None], b * out)
+
+
+def regressor_head(
+    linear: nn.Linear, mean: np.ndarray, std: np.ndarray, out: np.ndarray
+) -> AffineHead:
+    """A baseline's last layer followed by ``y · std + mean`` (its label scaler), times ``out``."""
+    w = linear.weight.detach().double().numpy()
+    b = linear.bias.detach().double().numpy()
+    s = np.asarray(std, np.float64) * np.asarray(out, np.float64)
+    return AffineHead(w * s[:, None], b * s + np.asarray(mean, np.float64) * out)

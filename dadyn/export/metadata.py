@@ -1,0 +1,108 @@
+"""An export's metadata: ``FILE.json`` beside the model, and the same JSON inside the graph.
+
+The sidecar tells a user (or a robot's launch file) what the model reads; the copy embedded in
+the graph (ONNX ``metadata_props``, TorchScript extra file) is what a loader checks the sidecar
+against, so a sidecar edited to disagree with its graph is refused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from dadyn.export.errors import NotAnExportError
+
+EXPORT_KIND = "dadyn-velocity-estimator"
+"""The ``kind`` of every dadyn export's metadata."""
+
+METADATA_KEY = "dadyn"
+"""Key of the embedded metadata: ONNX ``metadata_props`` key, TorchScript ``dadyn.json``."""
+
+ONNX_OPSET = 17
+"""The fixed ONNX opset of every export."""
+
+OUTPUT_COLUMNS: tuple[str, ...] = ("vx", "vy", "wz")
+OUTPUT_UNITS: tuple[str, ...] = ("m/s", "m/s", "rad/s")
+
+Format = Literal["onnx", "torchscript"]
+
+
+class ExportMeta(BaseModel):
+    """What an exported model reads and gives, and where it came from."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    kind: Literal["dadyn-velocity-estimator"] = EXPORT_KIND
+    format: Format
+    model: str = Field(description="the run's row, e.g. 'AE source head'")
+    robot: str = Field(description="the robot whose samples the model reads (the run's target)")
+    input_columns: list[str] = Field(description="raw canonical columns, in input order")
+    input_units: list[str]
+    feature_names: list[str] = Field(description="the features built inside the graph")
+    sample_rate: float = Field(gt=0, description="Hz")
+    window_length: int = Field(gt=1, description="samples per input window")
+    output_columns: list[str] = list(OUTPUT_COLUMNS)
+    output_units: list[str] = list(OUTPUT_UNITS)
+    label_scale: Literal["si", "fin-tip"]
+    run_config_hash: str
+    dadyn_version: str
+    opset: int | None = None
+    input_dtype: Literal["float64"] = "float64"
+    output_dtype: Literal["float32"] = "float32"
+
+
+def config_hash(config: dict[str, Any]) -> str:
+    """SHA-256 (first 16 hex digits) of a resolved run config, keys sorted."""
+    text = json.dumps(config, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def sidecar_of(path: Path | str) -> Path:
+    """``FILE.json`` beside the model file ``FILE``."""
+    path = Path(path)
+    return path.with_name(path.name + ".json")
+
+
+def meta_json(meta: ExportMeta) -> str:
+    """The metadata as written to the sidecar and embedded in the graph."""
+    return json.dumps(meta.model_dump(mode="json"), indent=2) + "\n"
+
+
+def parse_meta(text: str, where: str) -> ExportMeta:
+    """Metadata from JSON text, or :class:`NotAnExportError` naming ``where`` and why."""
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        raise NotAnExportError(f"{where} is not a dadyn export's metadata: {exc}") from exc
+    if not isinstance(data, dict) or data.get("kind") != EXPORT_KIND:
+        raise NotAnExportError(f"{where} is not a dadyn export's metadata: no kind {EXPORT_KIND!r}")
+    try:
+        return ExportMeta.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        loc = ".".join(str(p) for p in first["loc"])
+        raise NotAnExportError(f"{where}: {loc}: {first['msg']}") from exc
+
+
+def read_sidecar(model_path: Path) -> ExportMeta:
+    """The sidecar of ``model_path``; refused when it is missing or not an export's."""
+    side = sidecar_of(model_path)
+    if not side.is_file():
+        raise NotAnExportError(f"{model_path} is not a dadyn export: no {side.name} beside it")
+    return parse_meta(side.read_text(encoding="utf-8"), str(side))
+
+
+def check_agrees(sidecar: ExportMeta, embedded: ExportMeta, model_path: Path) -> None:
+    """Refuse a sidecar whose fields differ from the metadata embedded in the graph."""
+    a, b = sidecar.model_dump(), embedded.model_dump()
+    diff = [f"{k} {a[k]!r} ≠ {b[k]!r}" for k in a if a[k] != b[k]]
+    if diff:
+        raise NotAnExportError(
+            f"{sidecar_of(model_path)} disagrees with the graph in {model_path.name}: "
+            + "; ".join(diff)
+            + " (the graph's values are on the right; re-export instead of editing)"
+        )

@@ -1,0 +1,168 @@
+"""A run folder's row, rebuilt as one :class:`~dadyn.export.graph.RawWindowModel`.
+
+A run folder keeps the trained networks (``weights.pt``) and the resolved config
+(``manifest.json``), but not what was fitted in closed form from the data: the feature scaling
+(fitted on training recordings only), a probe's ridge coefficients, a baseline's label
+standardisation. Those are fitted again here from the same recordings with the same code
+paths (:func:`dadyn.experiment.load_dataset`, the row's own fit), which are deterministic, so
+the rebuilt model predicts what the run predicted (``predictions.npz``; the export tests
+check it).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from sklearn.pipeline import Pipeline
+
+from dadyn.data.dataset import TransferDataset
+from dadyn.experiment import (
+    ALIGNER,
+    AUTOENCODER,
+    PAPER_ROWS,
+    ExperimentConfig,
+    ProbeRow,
+    RowContext,
+    SupervisedRow,
+    TrainedAutoencoder,
+    build_autoencoder,
+    label_scales,
+    load_dataset,
+)
+from dadyn.export.errors import ExportError
+from dadyn.export.graph import (
+    AffineHead,
+    RawFeatures,
+    RawWindowModel,
+    input_columns,
+    probe_head,
+    regressor_head,
+)
+from dadyn.models.baseline import Regressor
+from dadyn.progress import NullReporter
+from dadyn.registry import registry
+from dadyn.train import History, LabelScaler
+
+
+@dataclass
+class RebuiltRow:
+    """A row of a run as one raw-input model, with what its metadata needs."""
+
+    model: RawWindowModel
+    name: str
+    config: ExperimentConfig
+    config_json: dict[str, Any]
+    data: TransferDataset
+    columns: list[str]
+    sample_rate: float
+    encoder_name: str
+
+
+def _read_run(run_dir: Path) -> tuple[dict[str, Any], dict[str, dict[str, torch.Tensor]]]:
+    missing = [f for f in ("manifest.json", "weights.pt") if not (run_dir / f).is_file()]
+    if not run_dir.is_dir():
+        raise ExportError(f"{run_dir}: no such run folder")
+    if missing:
+        raise ExportError(f"{run_dir} cannot be exported: {', '.join(missing)} missing")
+    manifest = json.loads((run_dir / "manifest.json").read_text(encoding="utf-8"))
+    weights = torch.load(run_dir / "weights.pt", weights_only=True)
+    return manifest["config"], weights
+
+
+def _spec(name: str) -> ProbeRow | SupervisedRow:
+    for spec in PAPER_ROWS:
+        if spec.name == name and isinstance(spec, ProbeRow | SupervisedRow):
+            return spec
+    known = ", ".join(repr(r.name) for r in PAPER_ROWS)
+    raise ExportError(f"no row {name!r} to export; the rows export can rebuild: {known}")
+
+
+def _context(config: ExperimentConfig, data: TransferDataset) -> RowContext:
+    src, tgt = label_scales(config, data)
+    return RowContext(config, data, NullReporter(), {"source": src, "target": tgt})
+
+
+def _probe_row(
+    spec: ProbeRow, ctx: RowContext, weights: dict[str, dict[str, torch.Tensor]]
+) -> tuple[torch.nn.Module, AffineHead]:
+    if AUTOENCODER not in weights:
+        raise ExportError(f"row {spec.name!r}: weights.pt holds no {AUTOENCODER!r} weights")
+    model, aligner = build_autoencoder(ctx.config, ctx.data)
+    model.load_state_dict(weights[AUTOENCODER])
+    if ALIGNER in weights:
+        aligner.load_state_dict(weights[ALIGNER])
+    model.eval()
+    ctx.trained = TrainedAutoencoder(model=model, aligner=aligner, history=History())
+    train = [ctx.latents(d, "train") for d in spec.trains_on]
+    val = [ctx.latents(d, "val") for d in spec.trains_on]
+    name = ctx.config.probe.name
+    probe = registry("probes").create(name, ctx.config.probe.params)
+    probe.fit(*(np.concatenate([p[k] for p in part]) for part in (train, val) for k in (0, 1)))
+    pipe = getattr(probe, "_model", None)
+    if name != "linear" or not isinstance(pipe, Pipeline):
+        raise ExportError(
+            f"probe {name!r} cannot be exported: only the linear probe (StandardScaler + "
+            "Ridge) has a graph form"
+        )
+    scaler, ridge = pipe[0], pipe[-1]
+    head = probe_head(
+        scaler.mean_, scaler.scale_, ridge.coef_, ridge.intercept_, ctx.label_scales["target"]
+    )
+    return model.encoder, head
+
+
+def _supervised_row(
+    spec: SupervisedRow, ctx: RowContext, weights: dict[str, dict[str, torch.Tensor]]
+) -> tuple[torch.nn.Module, AffineHead]:
+    if spec.name not in weights:
+        raise ExportError(f"row {spec.name!r}: weights.pt holds no weights for it")
+    enc, window = ctx.config.baseline_encoder, ctx.config.window.length
+    encoder = registry("encoders").create(
+        enc.name, enc.params, n_features=ctx.data.n_features, window=window
+    )
+    model = Regressor(encoder)
+    model.load_state_dict(weights[spec.name])
+    model.eval()
+    sets = ctx.windows(spec.trains_on, "train")
+    ys = [s.labelled().y() / ctx.divisor(s) for s in sets]
+    scaler = LabelScaler.fit(torch.cat(ys))
+    head = regressor_head(
+        model.out, scaler.mean.numpy(), scaler.std.numpy(), ctx.label_scales["target"]
+    )
+    return model.encoder, head
+
+
+def rebuild_row(run_dir: Path | str, name: str, *, cache_dir: Path | None = None) -> RebuiltRow:
+    """The row ``name`` of the run in ``run_dir`` as a raw-samples-to-SI-velocity model.
+
+    Raises
+    ------
+    ExportError
+        No such row, no weights for it, or a probe without a graph form.
+    """
+    run_dir = Path(run_dir)
+    config_json, weights = _read_run(run_dir)
+    spec = _spec(name)
+    config = ExperimentConfig.model_validate(config_json)
+    data = load_dataset(config, cache_dir)
+    ctx = _context(config, data)
+    if isinstance(spec, ProbeRow):
+        encoder, head = _probe_row(spec, ctx, weights)
+        encoder_name = config.encoder.name
+    else:
+        encoder, head = _supervised_row(spec, ctx, weights)
+        encoder_name = config.baseline_encoder.name
+    names = data.target.feature_names
+    columns = input_columns(names)
+    scaler = data.target.scaler
+    features = RawFeatures(columns, names, scaler.mean_, scaler.scale_)
+    model = RawWindowModel(features, encoder, head).eval()
+    from dadyn.folder_robot import resolve_robot
+
+    rate = resolve_robot(config.target.name, config.target.params).descriptor().sample_rate
+    return RebuiltRow(model, name, config, config_json, data, columns, float(rate), encoder_name)

@@ -1,0 +1,180 @@
+"""Export: parity with the run's own predictions, the graph's parts, refused files."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import torch
+
+from dadyn.data.features import SENSOR_FEATURES, features
+from dadyn.data.io import read_recording
+from dadyn.export import Estimator, ExportError, NotAnExportError, export_row
+from dadyn.export.graph import RawFeatures, input_columns, probe_head
+from dadyn.export.metadata import ONNX_OPSET, config_hash, sidecar_of
+from dadyn.report.saved import load_run
+
+ROWS = ("AE source head", "source-only")
+FORMATS = ("onnx", "torchscript")
+
+
+def _test_samples(data_dirs, rid: str) -> pd.DataFrame:
+    return read_recording(data_dirs[1] / f"{rid}.parquet").table
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+@pytest.mark.parametrize("row", ROWS)
+def test_export_predicts_what_the_run_predicted(exported, run_dir, data_dirs, row, fmt) -> None:
+    run = load_run(run_dir)
+    est = Estimator.load(exported[(row, fmt)])
+    for rid in run.recordings:
+        table = _test_samples(data_dirs, rid)
+        out = est.estimate(table[est.columns].to_numpy())
+        at = np.searchsorted(table["time"].to_numpy(), run.time(rid))
+        np.testing.assert_allclose(out[at], run.predictions[row][rid], atol=1e-5, rtol=0)
+
+
+@pytest.mark.parametrize("row", ROWS)
+def test_onnx_and_torchscript_agree(exported, data_dirs, row) -> None:
+    table = _test_samples(data_dirs, "test-000")
+    samples = table[_cols(exported, row)].to_numpy()
+    outs = [Estimator.load(exported[(row, f)]).estimate(samples) for f in FORMATS]
+    assert np.isfinite(outs[0][49:]).all()
+    assert float(np.nanmax(np.abs(outs[0] - outs[1]))) <= 1e-5
+
+
+def _cols(exported, row: str) -> list[str]:
+    meta = json.loads(sidecar_of(exported[(row, "onnx")]).read_text())
+    return meta["input_columns"]
+
+
+def test_metadata_describes_the_run(exported, run_dir) -> None:
+    meta = json.loads(sidecar_of(exported[("AE source head", "onnx")]).read_text())
+    manifest = json.loads((run_dir / "manifest.json").read_text())
+    assert meta["run_config_hash"] == config_hash(manifest["config"])
+    assert meta["window_length"] == manifest["config"]["window"]["length"] == 50
+    assert meta["sample_rate"] == 50.0
+    assert meta["robot"] == "microcat"
+    assert meta["opset"] == ONNX_OPSET
+    assert "yaw" not in meta["input_columns"] and "time" not in meta["input_columns"]
+    assert meta["input_columns"][:2] == ["pressure", "roll"]
+    assert dict(zip(meta["input_columns"], meta["input_units"], strict=True))["pressure"] == "Pa"
+    assert meta["output_units"] == ["m/s", "m/s", "rad/s"]
+
+
+def test_exported_onnx_passes_the_checker(exported) -> None:
+    import onnx
+
+    proto = onnx.load(str(exported[("AE source head", "onnx")]))
+    onnx.checker.check_model(proto, full_check=True)
+    assert proto.opset_import[0].version == ONNX_OPSET
+
+
+def test_raw_features_equal_the_pipelines(data_dirs) -> None:
+    table = _test_samples(data_dirs, "test-000")
+    names = [
+        "pressure", "gyro_z", "fin1_amp", "sin(fin1_offset)", "cos(fin1_offset)",
+        "cos(fin2_offset)", "fin_freq",
+    ]  # fmt: skip
+    cols = input_columns(names)
+    assert cols == ["pressure", "gyro_z", "fin1_amp", "fin1_offset", "fin2_offset", "fin_freq"]
+    mean, scale = np.arange(1.0, 8.0), np.linspace(0.5, 2.0, 7)
+    layer = RawFeatures(cols, names, mean, scale)
+    raw = torch.from_numpy(table[cols].to_numpy(np.float64).copy())[None]
+    full = features(table)
+    fins = [[f"fin{i}_amp", f"sin(fin{i}_offset)", f"cos(fin{i}_offset)"] for i in range(1, 5)]
+    all_names = [*SENSOR_FEATURES, *(n for fin in fins for n in fin), "fin_freq"]
+    want = full[:, [all_names.index(n) for n in names]]
+    np.testing.assert_allclose(layer(raw)[0].numpy(), (want - mean) / scale, rtol=1e-6, atol=1e-6)
+
+
+def test_probe_head_equals_the_sklearn_pipeline() -> None:
+    from sklearn.linear_model import Ridge
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+
+    rng = np.random.default_rng(0)
+    z = rng.normal(3.0, 2.0, (200, 6))
+    y = z @ rng.normal(size=(6, 3)) + rng.normal(size=(200, 3))
+    pipe = make_pipeline(StandardScaler(), Ridge(alpha=0.3)).fit(z, y)
+    out = np.array([2.0, 2.0, 0.5])
+    head = probe_head(pipe[0].mean_, pipe[0].scale_, pipe[1].coef_, pipe[1].intercept_, out)
+    got = head(torch.from_numpy(z)).numpy()
+    np.testing.assert_allclose(got, pipe.predict(z) * out, rtol=1e-5, atol=1e-5)
+
+
+def test_unknown_row_is_refused_with_the_known_ones(run_dir, tmp_path) -> None:
+    with pytest.raises(ExportError, match=r"no row 'AE sourse head' to export; .*'AE source head'"):
+        export_row(run_dir, "AE sourse head", "onnx", tmp_path / "m.onnx")
+
+
+def test_other_probe_says_which_part_cannot_be_exported(run_dir, tmp_path) -> None:
+    from dadyn.models.linear_probe import LinearProbe
+    from dadyn.registry import registry
+
+    class Knn(LinearProbe):
+        name = "knn-test"
+
+    folder = tmp_path / "run"
+    shutil.copytree(run_dir, folder)
+    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest["config"]["probe"] = {"name": "knn-test", "params": {}}
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    with registry("probes").registered(Knn), pytest.raises(ExportError) as err:
+        export_row(folder, "AE source head", "onnx", tmp_path / "m.onnx")
+    assert str(err.value) == (
+        "probe 'knn-test' cannot be exported: only the linear probe (StandardScaler + Ridge) "
+        "has a graph form"
+    )
+
+
+def _copy(exported, tmp_path: Path, fmt: str = "onnx") -> Path:
+    src = exported[("AE source head", fmt)]
+    dst = tmp_path / src.name
+    shutil.copy(src, dst)
+    shutil.copy(sidecar_of(src), sidecar_of(dst))
+    return dst
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_edited_metadata_is_refused(exported, tmp_path, fmt) -> None:
+    path = _copy(exported, tmp_path, fmt)
+    side = sidecar_of(path)
+    meta = json.loads(side.read_text())
+    meta["sample_rate"] = 25.0
+    side.write_text(json.dumps(meta))
+    with pytest.raises(
+        NotAnExportError, match=r"disagrees with the graph .*sample_rate 25.0 ≠ 50.0"
+    ):
+        Estimator.load(path)
+
+
+def test_a_file_that_is_not_an_export_is_refused(exported, tmp_path) -> None:
+    path = _copy(exported, tmp_path)
+    path.write_bytes(b"not a model")
+    with pytest.raises(NotAnExportError, match="is not a dadyn export: not an ONNX model"):
+        Estimator.load(path)
+    sidecar_of(path).unlink()
+    with pytest.raises(NotAnExportError, match=r"is not a dadyn export: no .*\.onnx\.json beside"):
+        Estimator.load(path)
+
+
+def test_an_onnx_file_without_dadyn_metadata_is_refused(exported, tmp_path) -> None:
+    import onnx
+
+    path = _copy(exported, tmp_path)
+    proto = onnx.load(str(path))
+    del proto.metadata_props[:]
+    onnx.save(proto, str(path))
+    with pytest.raises(NotAnExportError, match="the graph holds no metadata"):
+        Estimator.load(path)
+
+
+def test_export_refuses_to_overwrite(exported, run_dir) -> None:
+    path = exported[("source-only", "onnx")]
+    with pytest.raises(FileExistsError, match="pass --force"):
+        export_row(run_dir, "source-only", "onnx", path)
