@@ -2,7 +2,8 @@
 
 One module per concern: :mod:`~dadyn.cli.plugins`, :mod:`~dadyn.cli.robots`,
 :mod:`~dadyn.cli.recordings`, :mod:`~dadyn.cli.simulate`, :mod:`~dadyn.cli.run`,
-:mod:`~dadyn.cli.compare`, :mod:`~dadyn.cli.report` and :mod:`~dadyn.cli.imports`; every
+:mod:`~dadyn.cli.compare`, :mod:`~dadyn.cli.report`, :mod:`~dadyn.cli.imports`,
+:mod:`~dadyn.cli.export` and :mod:`~dadyn.cli.estimate`; every
 command's errors reach the terminal through :mod:`~dadyn.cli.errors`.
 """
 
@@ -15,6 +16,8 @@ import typer
 from dadyn import __version__
 from dadyn.cli.compare import compare
 from dadyn.cli.errors import ErrorReportingGroup
+from dadyn.cli.estimate import estimate
+from dadyn.cli.export import export
 from dadyn.cli.imports import import_app
 from dadyn.cli.plugins import plugins_app
 from dadyn.cli.recordings import recordings_app
@@ -40,6 +43,8 @@ app.command("run")(run)
 app.command("report")(report)
 app.command("compare")(compare)
 app.add_typer(import_app, name="import")
+app.command("export")(export)
+app.command("estimate")(estimate)
 
 
 def _version(value: bool) -> None:

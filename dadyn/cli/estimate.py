@@ -1,0 +1,60 @@
+"""``dadyn estimate FILE --input LOG [--mapping MAP.toml] --out PRED.csv|parquet``: an exported
+model over a whole log, with its errors against the log's labels and poses when it has them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from dadyn.cli.errors import CliError
+
+
+def _metrics_line(metrics: dict[str, float]) -> str:
+    units = {"vx": "m/s", "vy": "m/s", "wz": "rad/s"}
+    parts = [
+        f"{c} RMSE {metrics[f'rmse_{c}']:.4g} MAE {metrics[f'mae_{c}']:.4g} {u}"
+        for c, u in units.items()
+    ]
+    return "against the log's labels: " + "; ".join(parts)
+
+
+def estimate(
+    file: Annotated[Path, typer.Argument(help="A model written by `dadyn export`.")],
+    input_log: Annotated[
+        Path, typer.Option("--input", help="A canonical recording, or a log with --mapping.")
+    ],
+    out: Annotated[Path, typer.Option("--out", help="PRED.csv or PRED.parquet to write.")],
+    mapping: Annotated[
+        Path | None,
+        typer.Option(help="Import mapping (TOML): read the log as `dadyn import` does."),
+    ] = None,
+    plot: Annotated[
+        Path | None,
+        typer.Option(help="Trajectory plot (PNG); default: beside --out, *_trajectory.png."),
+    ] = None,
+    max_gap: Annotated[int, typer.Option(help="Samples a missing sensor value is held for.")] = 5,
+    force: Annotated[bool, typer.Option(help="Replace --out and the plot.")] = False,
+) -> None:
+    """Estimate (vx, vy, wz) for every sample of a log; score and dead-reckon when it can."""
+    from dadyn.export.estimate import estimate_log, plot_track, read_log, write_estimate
+    from dadyn.export.estimator import Estimator
+
+    if max_gap < 0:
+        raise CliError(f"--max-gap must be at least 0 samples, got {max_gap}")
+    est = Estimator.load(file, max_gap=max_gap)
+    result = estimate_log(est, read_log(input_log, mapping))
+    write_estimate(result, out, force=force)
+    n = len(result.table())
+    typer.echo(f"{n} of {len(result.time)} samples estimated by {est.meta.model!r}: {out}")
+    if result.metrics is not None:
+        typer.echo(_metrics_line(result.metrics))
+    if result.track is not None:
+        track = result.track
+        where = plot or out.with_name(out.stem + "_trajectory.png")
+        plot_track(track, where, title=f"{est.meta.model} on {input_log.name}", force=force)
+        typer.echo(
+            f"dead reckoning: final position error {track.final_error_pct:.2f} %, mean "
+            f"{track.mean_error_pct:.2f} % of {track.distance:.2f} m travelled; plot: {where}"
+        )

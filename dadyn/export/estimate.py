@@ -1,0 +1,152 @@
+"""A whole log through an export: read it, check it fits, estimate, score, dead-reckon.
+
+A log is a canonical recording (table + sidecar) or, with a mapping, anything ``dadyn import``
+reads (CSV, Parquet, ROS bag, MCAP), converted by the importer pipeline first.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dadyn.atomic import atomic_path, atomic_write_bytes
+from dadyn.data.io import read_recording
+from dadyn.data.schema import LABEL_COLUMNS
+from dadyn.evaluate import component_metrics
+from dadyn.export.dead_reckoning import Track, dead_reckon, has_poses
+from dadyn.export.errors import InputMismatchError
+from dadyn.export.estimator import Estimator
+
+RATE_TOLERANCE = 0.01
+"""Relative difference between a log's and the model's sample rates still accepted."""
+
+
+@dataclass(frozen=True)
+class Log:
+    """A log as canonical samples, with its sample rate (sidecar's, checked against time)."""
+
+    table: pd.DataFrame
+    sample_rate: float
+    source: str
+
+
+def _kind(path: Path) -> str:
+    if path.suffix == ".csv":
+        return "csv"
+    if path.suffix == ".parquet":
+        return "parquet"
+    return "rosbag"
+
+
+def read_log(path: Path | str, mapping: Path | str | None = None) -> Log:
+    """The canonical samples of ``path``: read as a recording, or imported with ``mapping``
+    (format from the suffix: ``.csv``, ``.parquet``, else a ROS 1/2 bag or MCAP file)."""
+    path = Path(path)
+    if mapping is None:
+        rec = read_recording(path)
+        return Log(rec.table, rec.meta.sample_rate, str(path))
+    from dadyn.importers.pipeline import import_log
+
+    with tempfile.TemporaryDirectory(prefix="dadyn-estimate-") as tmp:
+        done = import_log(_kind(path), path, mapping, Path(tmp), split="test")
+        return Log(done.recording.table, done.recording.meta.sample_rate, str(path))
+
+
+def check_log(log: Log, est: Estimator) -> None:
+    """Refuse a log that lacks a column the model reads or runs at another sample rate.
+
+    Raises
+    ------
+    InputMismatchError
+        Naming the missing columns and both rates.
+    """
+    problems = []
+    missing = [c for c in est.columns if c not in log.table.columns]
+    if missing:
+        problems.append(f"lacks column(s) {', '.join(missing)} that the model reads")
+    steps = np.diff(log.table["time"].to_numpy(float))
+    measured = 1.0 / float(np.median(steps)) if len(steps) else log.sample_rate
+    want = est.sample_rate
+    for name, rate in (("its sidecar gives", log.sample_rate), ("its time stamps give", measured)):
+        if abs(rate - want) > RATE_TOLERANCE * want:
+            problems.append(
+                f"{name} a sample rate of {rate:g} Hz, the model expects {want:g} Hz "
+                "(resample it, e.g. with dadyn import and sample_rate in the mapping)"
+            )
+    if problems:
+        raise InputMismatchError(f"{log.source}: " + "; ".join(problems))
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """Per-sample estimates of a log, and what the log allowed to score them by."""
+
+    time: np.ndarray
+    velocity: np.ndarray
+    """(N, 3), NaN where no estimate (warm-up, gaps)."""
+    metrics: dict[str, float] | None
+    track: Track | None
+
+    def table(self) -> pd.DataFrame:
+        """``time, vx, vy, wz`` at the samples with an estimate."""
+        ok = np.isfinite(self.velocity).all(axis=1)
+        out = pd.DataFrame(self.velocity[ok].astype(np.float64), columns=list(LABEL_COLUMNS))
+        out.insert(0, "time", self.time[ok])
+        return out
+
+
+def _metrics(table: pd.DataFrame, velocity: np.ndarray) -> dict[str, float] | None:
+    if not all(c in table.columns for c in LABEL_COLUMNS):
+        return None
+    truth = table[list(LABEL_COLUMNS)].to_numpy(float)
+    rows = np.isfinite(velocity).all(axis=1) & np.isfinite(truth).all(axis=1)
+    if not rows.any():
+        return None
+    return component_metrics(truth[rows], velocity[rows].astype(np.float64))
+
+
+def estimate_log(est: Estimator, log: Log) -> Estimate:
+    """Check ``log`` against the model, estimate every sample, score against its labels and
+    dead-reckon against its poses when it has them."""
+    check_log(log, est)
+    velocity = est.estimate(log.table[est.columns].to_numpy(np.float64))
+    track = dead_reckon(log.table, velocity) if has_poses(log.table) else None
+    return Estimate(
+        log.table["time"].to_numpy(float), velocity, _metrics(log.table, velocity), track
+    )
+
+
+def write_estimate(result: Estimate, out: Path | str, *, force: bool = False) -> Path:
+    """Write ``time, vx, vy, wz`` as CSV or Parquet (by the suffix of ``out``), atomically."""
+    out = Path(out)
+    if out.suffix not in (".csv", ".parquet"):
+        raise InputMismatchError(f"{out}: the output must end in .csv or .parquet")
+    with atomic_path(out, force=force) as tmp:
+        if out.suffix == ".csv":
+            result.table().to_csv(tmp, index=False)
+        else:
+            result.table().to_parquet(tmp, index=False)
+    return out
+
+
+def plot_track(track: Track, out: Path | str, *, title: str, force: bool = False) -> Path:
+    """The dead-reckoned track against the camera's, as a PNG."""
+    from dadyn.report.plots import figure_bytes, new_figure
+
+    fig = new_figure(6.0, 5.0)
+    ax = fig.add_subplot()
+    ax.plot(track.camera[:, 0], track.camera[:, 1], color="0.3", lw=1.2, label="camera")
+    ax.plot(track.estimate[:, 0], track.estimate[:, 1], color="tab:blue", lw=1.2, label="estimate")
+    ax.plot(*track.camera[0], "ko", ms=4)
+    ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal")
+    ax.set_title(
+        f"{title}\nfinal error {track.final_error_pct:.1f} %, mean {track.mean_error_pct:.1f} % "
+        f"of {track.distance:.1f} m",
+        fontsize=9,
+    )
+    ax.legend(fontsize=8)
+    return atomic_write_bytes(Path(out), figure_bytes(fig, "png"), force=force)
