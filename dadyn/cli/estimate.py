@@ -25,7 +25,10 @@ def estimate(
     input_log: Annotated[
         Path, typer.Option("--input", help="A canonical recording, or a log with --mapping.")
     ],
-    out: Annotated[Path, typer.Option("--out", help="PRED.csv or PRED.parquet to write.")],
+    out: Annotated[
+        Path,
+        typer.Option("--out", help="PRED.csv or PRED.parquet to write (time, vx, vy, wz)."),
+    ],
     mapping: Annotated[
         Path | None,
         typer.Option(help="Import mapping (TOML): read the log as `dadyn import` does."),
