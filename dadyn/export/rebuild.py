@@ -87,13 +87,29 @@ def _context(config: ExperimentConfig, data: TransferDataset) -> RowContext:
     return RowContext(config, data, NullReporter(), {"source": src, "target": tgt})
 
 
+def _load(module: torch.nn.Module, state: dict[str, torch.Tensor], row: str, key: str) -> None:
+    try:
+        module.load_state_dict(state)
+    except RuntimeError as exc:
+        missing, unexpected = (
+            module.state_dict().keys() - state.keys(),
+            state.keys() - module.state_dict(),
+        )
+        raise ExportError(
+            f"row {row!r}: the {key!r} weights in weights.pt do not fit the model the run's "
+            f"config builds (missing: {', '.join(sorted(missing)) or 'none'}; unexpected: "
+            f"{', '.join(sorted(unexpected)) or 'none'}); was the run written by another "
+            "dadyn version?"
+        ) from exc
+
+
 def _probe_row(
     spec: ProbeRow, ctx: RowContext, weights: dict[str, dict[str, torch.Tensor]]
 ) -> tuple[torch.nn.Module, AffineHead]:
     if AUTOENCODER not in weights:
         raise ExportError(f"row {spec.name!r}: weights.pt holds no {AUTOENCODER!r} weights")
     model, aligner = build_autoencoder(ctx.config, ctx.data)
-    model.load_state_dict(weights[AUTOENCODER])
+    _load(model, weights[AUTOENCODER], spec.name, AUTOENCODER)
     if ALIGNER in weights:
         aligner.load_state_dict(weights[ALIGNER])
     model.eval()
@@ -126,7 +142,7 @@ def _supervised_row(
         enc.name, enc.params, n_features=ctx.data.n_features, window=window
     )
     model = Regressor(encoder)
-    model.load_state_dict(weights[spec.name])
+    _load(model, weights[spec.name], spec.name, spec.name)
     model.eval()
     sets = ctx.windows(spec.trains_on, "train")
     ys = [s.labelled().y() / ctx.divisor(s) for s in sets]

@@ -27,7 +27,9 @@ from dadyn.export.rebuild import RebuiltRow
 INPUT_NAME = "window"
 OUTPUT_NAME = "velocity"
 PARITY_TOLERANCE = 1e-5
-"""Largest |exported − eager| accepted when an export checks itself [m/s, rad/s]."""
+"""Largest |exported − eager| accepted when an export checks itself, relative to the largest
+output on its random windows (at least 1 m/s): random windows are rougher than any recording
+and drive the outputs far beyond the robot's speeds."""
 
 
 def export_meta(row: RebuiltRow, fmt: Format) -> ExportMeta:
@@ -123,10 +125,10 @@ def _self_check(row: RebuiltRow, path: Path) -> float:
     with torch.no_grad():
         want = row.model(x).numpy()
     diff = float(np.max(np.abs(backend.run(x.numpy()) - want)))
-    if not diff <= PARITY_TOLERANCE:
+    if not diff <= PARITY_TOLERANCE * max(1.0, float(np.max(np.abs(want)))):
         raise ExportError(
             f"row {row.name!r}: the exported graph differs from the model by {diff:.3g} "
-            f"(> {PARITY_TOLERANCE}); encoder {row.encoder_name!r} does not trace faithfully"
+            f"on random windows; encoder {row.encoder_name!r} does not trace faithfully"
         )
     return diff
 

@@ -178,3 +178,19 @@ def test_export_refuses_to_overwrite(exported, run_dir) -> None:
     path = exported[("source-only", "onnx")]
     with pytest.raises(FileExistsError, match="pass --force"):
         export_row(run_dir, "source-only", "onnx", path)
+
+
+def test_weights_that_do_not_fit_the_config_are_named(run_dir, tmp_path) -> None:
+    folder = tmp_path / "run"
+    shutil.copytree(run_dir, folder)
+    weights = torch.load(folder / "weights.pt", weights_only=True)
+    weights["source-only"] = {
+        k.removeprefix("encoder."): v for k, v in weights["source-only"].items()
+    }
+    torch.save(weights, folder / "weights.pt")
+    with pytest.raises(ExportError) as err:
+        export_row(folder, "source-only", "onnx", tmp_path / "m.onnx")
+    assert str(err.value).startswith(
+        "row 'source-only': the 'source-only' weights in weights.pt do not fit the model the "
+        "run's config builds (missing: encoder.conv.bias, encoder.conv.weight"
+    )
