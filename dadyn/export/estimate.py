@@ -142,7 +142,8 @@ def plot_track(track: Track, out: Path | str, *, title: str, force: bool = False
     ax.plot(track.camera[:, 0], track.camera[:, 1], color="0.3", lw=1.2, label="camera")
     ax.plot(track.estimate[:, 0], track.estimate[:, 1], color="tab:blue", lw=1.2, label="estimate")
     ax.plot(*track.camera[0], "ko", ms=4)
-    ax.set(xlabel="x [m]", ylabel="y [m]", aspect="equal")
+    ax.set(xlabel="x [m]", ylabel="y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
     ax.set_title(
         f"{title}\nfinal error {track.final_error_pct:.1f} %, mean {track.mean_error_pct:.1f} % "
         f"of {track.distance:.1f} m",
