@@ -12,6 +12,7 @@ check it).
 from __future__ import annotations
 
 import json
+import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -69,9 +70,18 @@ def _read_run(run_dir: Path) -> tuple[dict[str, Any], dict[str, dict[str, torch.
         raise ExportError(f"{run_dir}: no such run folder")
     if missing:
         raise ExportError(f"{run_dir} cannot be exported: {', '.join(missing)} missing")
-    manifest = json.loads((run_dir / "manifest.json").read_text(encoding="utf-8"))
-    weights = torch.load(run_dir / "weights.pt", weights_only=True)
-    return manifest["config"], weights
+    try:
+        config = json.loads((run_dir / "manifest.json").read_text(encoding="utf-8"))["config"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ExportError(f"{run_dir / 'manifest.json'} cannot be read: {exc!r}") from exc
+    try:
+        weights = torch.load(run_dir / "weights.pt", weights_only=True)
+    except (OSError, RuntimeError, pickle.UnpicklingError) as exc:
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise ExportError(
+            f"{run_dir / 'weights.pt'} cannot be read as torch weights: {first}"
+        ) from exc
+    return config, weights
 
 
 def _spec(name: str) -> ProbeRow | SupervisedRow:

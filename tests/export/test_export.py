@@ -194,3 +194,28 @@ def test_weights_that_do_not_fit_the_config_are_named(run_dir, tmp_path) -> None
         "row 'source-only': the 'source-only' weights in weights.pt do not fit the model the "
         "run's config builds (missing: encoder.conv.bias, encoder.conv.weight"
     )
+
+
+def test_estimates_at_the_runs_windows_reproduce_its_rmse(exported, run_dir, data_dirs) -> None:
+    from dadyn.evaluate import component_metrics
+
+    run = load_run(run_dir)
+    est = Estimator.load(exported[("AE source head", "onnx")])
+    saved = run.per_recording.set_index(["model", "recording"])
+    for rid in run.recordings:
+        table = _test_samples(data_dirs, rid)
+        out = est.estimate(table[est.columns].to_numpy())
+        at = np.searchsorted(table["time"].to_numpy(), run.time(rid))
+        got = component_metrics(run.truth(rid), out[at])
+        for key in ("rmse_vx", "rmse_vy", "rmse_wz"):
+            assert f"{got[key]:.4g}" == f"{saved.loc[('AE source head', rid), key]:.4g}"
+
+
+def test_an_unreadable_weights_file_is_named(run_dir, tmp_path) -> None:
+    folder = tmp_path / "run"
+    shutil.copytree(run_dir, folder)
+    (folder / "weights.pt").write_bytes(b"garbage")
+    with pytest.raises(
+        ExportError, match=r"weights.pt cannot be read as torch weights: Weights only load failed"
+    ):
+        export_row(folder, "source-only", "onnx", tmp_path / "m.onnx")
