@@ -1,0 +1,53 @@
+"""Export of a run with dimensionless labels: the target's fin-tip scale is inside the graph."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dadyn.data.io import read_recording
+from dadyn.experiment import (
+    AE_SOURCE_HEAD,
+    SOURCE_ONLY,
+    Component,
+    ExperimentConfig,
+    ProbeRow,
+    SupervisedRow,
+    run_experiment,
+)
+from dadyn.export import Estimator, export_row
+from dadyn.report.run_folder import write_run
+from dadyn.report.saved import load_run
+from tests.export.conftest import FAST
+
+
+@pytest.fixture(scope="module")
+def fin_tip_run(tmp_path_factory, data_dirs):
+    config = ExperimentConfig(
+        source=Component(name="ucat", params={"data_dir": str(data_dirs[0])}),
+        target=Component(name="microcat", params={"data_dir": str(data_dirs[1])}),
+        train=FAST,
+        label_scale="fin-tip",
+    )
+    rows = [
+        SupervisedRow(SOURCE_ONLY, ("source",), seed_offset=3),
+        ProbeRow(AE_SOURCE_HEAD, ("source",)),
+    ]
+    out = tmp_path_factory.mktemp("fin-tip") / "run"
+    write_run(run_experiment(config, rows=rows), out)
+    return out
+
+
+@pytest.mark.parametrize("row", [AE_SOURCE_HEAD, SOURCE_ONLY])
+def test_fin_tip_export_predicts_si_velocities(fin_tip_run, data_dirs, tmp_path, row) -> None:
+    path = export_row(fin_tip_run, row, "onnx", tmp_path / "m.onnx")
+    est = Estimator.load(path)
+    assert est.meta.label_scale == "fin-tip"
+    run = load_run(fin_tip_run)
+    scale = np.array(run.results["dataset"]["label_scale"]["target"])
+    assert not np.allclose(scale, 1.0)
+    for rid in run.recordings:
+        table = read_recording(data_dirs[1] / f"{rid}.parquet").table
+        out = est.estimate(table[est.columns].to_numpy())
+        at = np.searchsorted(table["time"].to_numpy(), run.time(rid))
+        np.testing.assert_allclose(out[at], run.predictions[row][rid], atol=1e-5, rtol=0)
