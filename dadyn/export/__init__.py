@@ -34,11 +34,10 @@ def export_row(
     out: Path | str,
     *,
     force: bool = False,
-    cache_dir: Path | None = None,
 ) -> Path:
     """Export the row ``model`` of the run in ``run_dir`` as ``fmt`` to ``out`` (and
     ``out.json``); see :mod:`dadyn.export.rebuild` and :mod:`dadyn.export.writer`."""
     from dadyn.export.rebuild import rebuild_row
     from dadyn.export.writer import write_export
 
-    return write_export(rebuild_row(run_dir, model, cache_dir=cache_dir), fmt, out, force=force)
+    return write_export(rebuild_row(run_dir, model), fmt, out, force=force)

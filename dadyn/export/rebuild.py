@@ -163,7 +163,7 @@ def _supervised_row(
     return model.encoder, head
 
 
-def rebuild_row(run_dir: Path | str, name: str, *, cache_dir: Path | None = None) -> RebuiltRow:
+def rebuild_row(run_dir: Path | str, name: str) -> RebuiltRow:
     """The row ``name`` of the run in ``run_dir`` as a raw-samples-to-SI-velocity model.
 
     Raises
@@ -175,7 +175,7 @@ def rebuild_row(run_dir: Path | str, name: str, *, cache_dir: Path | None = None
     config_json, weights = _read_run(run_dir)
     spec = _spec(name)
     config = ExperimentConfig.model_validate(config_json)
-    data = load_dataset(config, cache_dir)
+    data = load_dataset(config)
     ctx = _context(config, data)
     if isinstance(spec, ProbeRow):
         encoder, head = _probe_row(spec, ctx, weights)

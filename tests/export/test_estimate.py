@@ -26,6 +26,7 @@ def _estimate(*args: str):
     return runner.invoke(app, ["estimate", *map(str, args)], env={"COLUMNS": "200"})
 
 
+@pytest.mark.slow
 def test_export_command_writes_the_model_and_its_metadata(run_dir, tmp_path) -> None:
     out = tmp_path / "m.pt"
     args = ["export", str(run_dir), "--model", "source-only", "--format", "torchscript"]
@@ -38,6 +39,7 @@ def test_export_command_writes_the_model_and_its_metadata(run_dir, tmp_path) -> 
     assert bad.stderr.startswith("error: no row 'nope' to export; the rows export can rebuild:")
 
 
+@pytest.mark.slow
 def test_estimate_writes_predictions_and_scores_them(exported, data_dirs, tmp_path) -> None:
     model = exported[("AE source head", "onnx")]
     log = data_dirs[1] / "test-000.parquet"
@@ -59,6 +61,7 @@ def test_estimate_writes_predictions_and_scores_them(exported, data_dirs, tmp_pa
     pd.testing.assert_frame_equal(pd.read_parquet(parquet), pred, check_exact=False, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_missing_columns_are_named(exported, data_dirs, tmp_path) -> None:
     rec = read_recording(data_dirs[1] / "test-000.parquet")
     three = rec.table.drop(columns=["fin4_amp", "fin4_offset"])
@@ -72,6 +75,7 @@ def test_missing_columns_are_named(exported, data_dirs, tmp_path) -> None:
     )
 
 
+@pytest.mark.slow
 def test_a_wrong_sample_rate_names_both_rates(exported, data_dirs, tmp_path) -> None:
     rec = read_recording(data_dirs[1] / "test-000.parquet")
     slow = rec.table.assign(time=rec.table["time"] * 2)
@@ -84,6 +88,7 @@ def test_a_wrong_sample_rate_names_both_rates(exported, data_dirs, tmp_path) -> 
     assert not (tmp_path / "p.csv").exists()
 
 
+@pytest.mark.slow
 def test_a_lab_log_is_read_through_the_importer_and_dead_reckoned(exported, tmp_path) -> None:
     lab_log().to_csv(tmp_path / "lab.csv", index=False)
     (tmp_path / "map.toml").write_text(LAB_MAPPING)

@@ -93,6 +93,7 @@ def test_bad_samples_name_the_columns() -> None:
         est.update([1.0, 2.0, 3.0])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fmt", ["onnx", "torchscript"])
 def test_streaming_equals_batch_through_gaps(exported, data_dirs, fmt) -> None:
     est = Estimator.load(exported[("AE source head", fmt)], max_gap=3)

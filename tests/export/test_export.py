@@ -1,4 +1,4 @@
-"""Export: parity with the run's own predictions, the graph's parts, refused files."""
+"""Export end to end: parity with the run's own predictions, refused rows and files."""
 
 from __future__ import annotations
 
@@ -11,12 +11,12 @@ import pandas as pd
 import pytest
 import torch
 
-from dadyn.data.features import SENSOR_FEATURES, features
 from dadyn.data.io import read_recording
 from dadyn.export import Estimator, ExportError, NotAnExportError, export_row
-from dadyn.export.graph import RawFeatures, input_columns, probe_head
 from dadyn.export.metadata import ONNX_OPSET, config_hash, sidecar_of
 from dadyn.report.saved import load_run
+
+pytestmark = pytest.mark.slow
 
 ROWS = ("AE source head", "source-only")
 FORMATS = ("onnx", "torchscript")
@@ -72,39 +72,6 @@ def test_exported_onnx_passes_the_checker(exported) -> None:
     proto = onnx.load(str(exported[("AE source head", "onnx")]))
     onnx.checker.check_model(proto, full_check=True)
     assert proto.opset_import[0].version == ONNX_OPSET
-
-
-def test_raw_features_equal_the_pipelines(data_dirs) -> None:
-    table = _test_samples(data_dirs, "test-000")
-    names = [
-        "pressure", "gyro_z", "fin1_amp", "sin(fin1_offset)", "cos(fin1_offset)",
-        "cos(fin2_offset)", "fin_freq",
-    ]  # fmt: skip
-    cols = input_columns(names)
-    assert cols == ["pressure", "gyro_z", "fin1_amp", "fin1_offset", "fin2_offset", "fin_freq"]
-    mean, scale = np.arange(1.0, 8.0), np.linspace(0.5, 2.0, 7)
-    layer = RawFeatures(cols, names, mean, scale)
-    raw = torch.from_numpy(table[cols].to_numpy(np.float64).copy())[None]
-    full = features(table)
-    fins = [[f"fin{i}_amp", f"sin(fin{i}_offset)", f"cos(fin{i}_offset)"] for i in range(1, 5)]
-    all_names = [*SENSOR_FEATURES, *(n for fin in fins for n in fin), "fin_freq"]
-    want = full[:, [all_names.index(n) for n in names]]
-    np.testing.assert_allclose(layer(raw)[0].numpy(), (want - mean) / scale, rtol=1e-6, atol=1e-6)
-
-
-def test_probe_head_equals_the_sklearn_pipeline() -> None:
-    from sklearn.linear_model import Ridge
-    from sklearn.pipeline import make_pipeline
-    from sklearn.preprocessing import StandardScaler
-
-    rng = np.random.default_rng(0)
-    z = rng.normal(3.0, 2.0, (200, 6))
-    y = z @ rng.normal(size=(6, 3)) + rng.normal(size=(200, 3))
-    pipe = make_pipeline(StandardScaler(), Ridge(alpha=0.3)).fit(z, y)
-    out = np.array([2.0, 2.0, 0.5])
-    head = probe_head(pipe[0].mean_, pipe[0].scale_, pipe[1].coef_, pipe[1].intercept_, out)
-    got = head(torch.from_numpy(z)).numpy()
-    np.testing.assert_allclose(got, pipe.predict(z) * out, rtol=1e-5, atol=1e-5)
 
 
 def test_unknown_row_is_refused_with_the_known_ones(run_dir, tmp_path) -> None:

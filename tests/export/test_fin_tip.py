@@ -20,6 +20,8 @@ from dadyn.report.run_folder import write_run
 from dadyn.report.saved import load_run
 from tests.export.conftest import FAST
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def fin_tip_run(tmp_path_factory, data_dirs):
