@@ -23,7 +23,6 @@ from sklearn.pipeline import Pipeline
 
 from dadyn.data.dataset import TransferDataset
 from dadyn.experiment import (
-    ALIGNER,
     AUTOENCODER,
     PAPER_ROWS,
     ExperimentConfig,
@@ -120,15 +119,15 @@ def _probe_row(
         raise ExportError(f"row {spec.name!r}: weights.pt holds no {AUTOENCODER!r} weights")
     model, aligner = build_autoencoder(ctx.config, ctx.data)
     _load(model, weights[AUTOENCODER], spec.name, AUTOENCODER)
-    if ALIGNER in weights:
-        aligner.load_state_dict(weights[ALIGNER])
     model.eval()
     ctx.trained = TrainedAutoencoder(model=model, aligner=aligner, history=History())
     train = [ctx.latents(d, "train") for d in spec.trains_on]
     val = [ctx.latents(d, "val") for d in spec.trains_on]
     name = ctx.config.probe.name
     probe = registry("probes").create(name, ctx.config.probe.params)
-    probe.fit(*(np.concatenate([p[k] for p in part]) for part in (train, val) for k in (0, 1)))
+    z, y = (np.concatenate([p[k] for p in train]) for k in (0, 1))
+    z_val, y_val = (np.concatenate([p[k] for p in val]) for k in (0, 1))
+    probe.fit(z, y, z_val, y_val)
     pipe = getattr(probe, "_model", None)
     if name != "linear" or not isinstance(pipe, Pipeline):
         raise ExportError(
