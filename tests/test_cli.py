@@ -66,17 +66,23 @@ def test_doctor_ok() -> None:
     assert "all plugins load" in res.stdout
 
 
-def test_doctor_reports_broken_and_other_commands_still_work(fake_dist) -> None:
+@pytest.mark.parametrize(
+    ("source", "reason"),
+    [
+        ("raise ImportError('missing native library')\n", "ImportError: missing native library"),
+        ("import sys\nsys.exit(3)\n", "it called sys.exit(3) at import"),
+    ],
+)
+def test_doctor_reports_broken_and_other_commands_still_work(fake_dist, source, reason) -> None:
     fake_dist(
-        "broken-plugin",
-        {"dadyn.robots": {"broken": "cli_broken:Broken"}},
-        {"cli_broken": "raise ImportError('missing native library')\n"},
+        "broken-plugin", {"dadyn.robots": {"broken": "cli_broken:Broken"}}, {"cli_broken": source}
     )
     res = invoke("plugins", "doctor")
     assert res.exit_code == 1
+    assert "broken" in res.stdout
     assert res.stderr.strip() == (
         "broken: robots plugin 'broken' (cli_broken:Broken, from broken-plugin) failed to "
-        "import: ImportError: missing native library"
+        f"import: {reason}"
     )
     assert invoke("plugins", "list").exit_code == 0
     assert invoke("robots", "show", "ucat").exit_code == 0
@@ -133,6 +139,23 @@ def test_recordings_validate_ok_and_bad(tmp_path) -> None:
     assert res.exit_code == 1
     assert f"{tmp_path / 'bad.csv'}: column 'time', row 5: time does not increase" in res.stderr
     assert res.stderr.strip().endswith("error: 1 of 2 recording(s) failed validation")
+
+
+def test_recordings_validate_refuses_what_reading_for_a_run_refuses(tmp_path) -> None:
+    from dadyn.data.io import read_recording
+    from tests.data.factory import canonical_recording
+
+    _write(tmp_path, canonical_recording("one", n_rows=1), "one.parquet")
+    res = invoke("recordings", "validate", str(tmp_path / "one.parquet"))
+    assert res.exit_code == 1
+    line = (
+        f"{tmp_path / 'one.parquet'}: the table has 1 row; a recording needs at least 2 "
+        "(one time step)"
+    )
+    assert line in res.stderr
+    with pytest.raises(RecordingError) as err:
+        read_recording(tmp_path / "one.parquet")
+    assert str(err.value) == line
 
 
 def test_recordings_validate_fin_count_against_robot(tmp_path) -> None:

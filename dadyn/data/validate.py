@@ -39,6 +39,8 @@ __all__ = [
 
 SAMPLE_RATE_TOLERANCE = 0.01
 """Largest relative difference between the median time step and ``1 / sample_rate``."""
+MIN_ROWS = 2
+"""The fewest rows of a recording: one time step, which labels and windows need."""
 
 
 class RecordingError(DadynError):
@@ -122,13 +124,13 @@ def validate_table(
 ) -> list[Issue]:
     """Check a table against the canonical recording format.
 
-    Checks, in this order: duplicated column names; unknown columns; missing sensor columns;
-    fin columns (``fin{i}_amp`` and ``fin{i}_offset`` for every fin 1..n, no gaps); the
-    frequency (``fin_freq`` or ``fin{i}_freq`` for every fin, not both); the fin count against
-    ``n_fins``; per column, a real numeric dtype (not bool, not complex) and finite values
-    (sensor, fin and frequency columns must be finite; labels, poses and diagnostics may be NaN
-    but not infinite); ``time`` strictly increasing; the median time step against
-    ``1 / sample_rate`` within 1 %.
+    Checks, in this order: at least :data:`MIN_ROWS` rows; duplicated column names; unknown
+    columns; missing sensor columns; fin columns (``fin{i}_amp`` and ``fin{i}_offset`` for
+    every fin 1..n, no gaps); the frequency (``fin_freq`` or ``fin{i}_freq`` for every fin, not
+    both); the fin count against ``n_fins``; per column, a real numeric dtype (not bool, not
+    complex) and finite values (sensor, fin and frequency columns must be finite; labels, poses
+    and diagnostics may be NaN but not infinite); ``time`` strictly increasing; the median
+    time step against ``1 / sample_rate`` within 1 %.
 
     Parameters
     ----------
@@ -166,8 +168,7 @@ def validate_table(
     unique = list(dict.fromkeys(names))
     n_found = count_fins(unique)
 
-    if len(table) == 0:
-        add("the table has no rows")
+    _check_rows(add, len(table))
 
     _check_names(add, counts, max(n_found, n_fins or 0, 1))
     _check_fin_columns(add, present, n_found, n_fins)
@@ -188,6 +189,17 @@ def validate_table(
     if time is not None and len(time) >= 2:
         _check_time(add, time, sample_rate)
     return found.problems
+
+
+def _check_rows(add: _Add, n_rows: int) -> None:
+    """At least :data:`MIN_ROWS` rows."""
+    if n_rows == 0:
+        add("the table has no rows")
+    elif n_rows < MIN_ROWS:
+        add(
+            f"the table has {_plural(n_rows, 'row')}; a recording needs at least {MIN_ROWS} "
+            "(one time step)"
+        )
 
 
 def _check_names(add: _Add, counts: Counter[str], vocabulary_fins: int) -> None:
