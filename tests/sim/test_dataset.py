@@ -108,7 +108,8 @@ def test_a_half_written_cache_is_never_used(tmp_path: Path, short: None) -> None
     broken = tmp_path / f"microcat-{key}"
     broken.mkdir()
     (broken / "train-000.parquet").write_bytes(b"truncated")
-    recs = ds.default_dataset(descriptor, hydro, seed=0, minutes=0.1, cache_dir=tmp_path)
+    with pytest.warns(ds.CacheWarning, match="dataset.json is missing; simulating the dataset"):
+        recs = ds.default_dataset(descriptor, hydro, seed=0, minutes=0.1, cache_dir=tmp_path)
     assert len(recs) == 5
     assert (broken / ds.MANIFEST).is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == [broken.name]
