@@ -5,13 +5,17 @@ command raises the library's errors (or :class:`CliError` for a flag it cannot u
 prints them itself. A failed file operation (``OSError``: permission denied, disk full, a
 read-only file system) is one line too, with the path and what to do. Ctrl-C prints where
 the command stopped (:class:`Interrupted`) and exits with status 130, as a shell expects.
+A warning of dadyn's (``dadyn.sim.dataset.CacheWarning``, ...) is one ``warning: <message>``
+line on stderr.
 """
 
 from __future__ import annotations
 
 import errno
 import sys
-from typing import Any
+import warnings
+from collections.abc import Callable
+from typing import Any, TextIO
 
 import typer
 from typer.core import TyperGroup
@@ -81,6 +85,26 @@ def is_user_error(exc: BaseException) -> bool:
     return isinstance(exc, tuple(kinds))
 
 
+def _one_line_warnings(previous: Callable[..., None]) -> Callable[..., None]:
+    """A ``warnings.showwarning`` printing a warning of a dadyn class as one ``warning: ...``
+    line on stderr, and handing every other warning to ``previous``."""
+
+    def show(
+        message: Warning | str,
+        category: type[Warning],
+        filename: str,
+        lineno: int,
+        file: TextIO | None = None,
+        line: str | None = None,
+    ) -> None:
+        if category.__module__.split(".")[0] == "dadyn":
+            typer.echo(f"warning: {message}", err=True)
+        else:
+            previous(message, category, filename, lineno, file, line)
+
+    return show
+
+
 class ErrorReportingGroup(TyperGroup):
     """The root command group: prints a dadyn error or a failed file operation as
     ``error: <message>`` on stderr and exits with status 1, without a traceback; usage errors
@@ -88,7 +112,9 @@ class ErrorReportingGroup(TyperGroup):
 
     def invoke(self, ctx: typer.Context) -> Any:
         try:
-            return super().invoke(ctx)
+            with warnings.catch_warnings():
+                warnings.showwarning = _one_line_warnings(warnings.showwarning)
+                return super().invoke(ctx)
         except KeyboardInterrupt as exc:
             typer.echo(str(exc) if isinstance(exc, Interrupted) else "interrupted", err=True)
             raise typer.Exit(INTERRUPTED_EXIT) from None

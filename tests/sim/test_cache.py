@@ -17,6 +17,8 @@ from typing import Any
 
 import pandas as pd
 import pytest
+import typer
+from typer.testing import CliRunner
 
 from dadyn.data.recording import Recording
 from dadyn.sim import dataset as ds
@@ -279,3 +281,25 @@ def test_a_build_removes_stale_scratch_folders(
     assert [p.name for p in tmp_path.iterdir()] == [
         f"microcat-{ds.dataset_key(*MICRO, minutes=0.1, seed=0)}"
     ]
+
+
+def test_the_cli_prints_a_cache_warning_as_one_line() -> None:
+    from dadyn.cli.errors import ErrorReportingGroup
+
+    demo = typer.Typer(cls=ErrorReportingGroup)
+
+    @demo.callback()
+    def root() -> None:
+        """A group, as the dadyn CLI is."""
+
+    @demo.command()
+    def load() -> None:
+        message = "cache c: a.parquet is missing; simulating the dataset again"
+        warnings.warn(message, ds.CacheWarning, stacklevel=1)
+        warnings.warn("some library's own warning", UserWarning, stacklevel=1)
+
+    with pytest.warns(UserWarning, match="some library's own warning") as caught:
+        res = CliRunner().invoke(demo, ["load"])
+    assert res.exit_code == 0
+    assert res.stderr == ("warning: cache c: a.parquet is missing; simulating the dataset again\n")
+    assert [w.category for w in caught] == [UserWarning]
