@@ -32,10 +32,9 @@ from dadyn_microcat import MICROCAT_DESCRIPTOR
 from dadyn_microcat.hydrodynamics import MICROCAT_HYDRO
 
 ds.VAL_MINUTES = ds.TEST_MINUTES = 2.0
-ds.simulate_dataset(
-    MICROCAT_DESCRIPTOR, MICROCAT_HYDRO, minutes=4.0, seed=0, out_dir=sys.argv[1], workers=2
-)
+ds.default_dataset(MICROCAT_DESCRIPTOR, MICROCAT_HYDRO, seed=0, minutes=10.0, cache_dir=sys.argv[1])
 """
+"""A first use of the cache building a dataset of 18 simulated minutes on 2 workers."""
 
 
 def _proc_state(pid: int) -> tuple[str, int] | None:
@@ -61,7 +60,7 @@ def _alive(pid: int) -> bool:
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
 def test_a_killed_parallel_build_leaves_no_live_worker(tmp_path: Path) -> None:
-    parent = subprocess.Popen([sys.executable, "-c", BUILD, str(tmp_path / "out")])
+    parent = subprocess.Popen([sys.executable, "-c", BUILD, str(tmp_path)])
     try:
         deadline = time.monotonic() + 120
         workers: list[int] = []
@@ -80,6 +79,10 @@ def test_a_killed_parallel_build_leaves_no_live_worker(tmp_path: Path) -> None:
             if _alive(pid):
                 os.kill(pid, signal.SIGKILL)
     assert survivors == []
+    (scratch,) = tmp_path.iterdir()
+    assert scratch.name.startswith(".microcat-") and f".tmp-{parent.pid}-" in scratch.name
+    assert ds.remove_stale_scratch(tmp_path) == [scratch]
+    assert list(tmp_path.iterdir()) == []
 
 
 MICRO = ROBOTS["microcat"]
