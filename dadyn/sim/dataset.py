@@ -237,7 +237,8 @@ def simulate_dataset(
     seed
         Dataset seed: every recording's program and sensor seeds derive from it.
     out_dir
-        Target folder (created); it also receives ``dataset.json`` describing the dataset.
+        Target folder (created); it also receives ``dataset.json`` describing the dataset
+        and listing each file with its size, row count and SHA-256.
     force
         Replace existing recordings; without it an existing one is an error and nothing is
         simulated.
@@ -448,10 +449,14 @@ def default_dataset(
         ids = sorted(r.recording_id for r in recs)
         if ids != sorted(p.recording_id for p in plan):
             return build([f"it holds recordings {', '.join(ids)}, not the plan's {len(plan)}"])
-        _write_manifest(folder, descriptor.name, seed=seed, minutes=minutes, key=key, plan=plan)
+        try:
+            _write_manifest(folder, descriptor.name, seed=seed, minutes=minutes, key=key, plan=plan)
+            done = "their hashes were added"
+        except OSError as exc:
+            done = f"their hashes could not be added ({exc.strerror or exc})"
         warnings.warn(
             f"simulated-data cache {folder}: {MANIFEST} had no file hashes (written by an "
-            "older dadyn); the recordings read cleanly and their hashes were added",
+            f"older dadyn); the recordings read cleanly and {done}",
             CacheWarning,
             stacklevel=2,
         )

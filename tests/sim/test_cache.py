@@ -3,6 +3,7 @@ that die with their parent."""
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
@@ -20,6 +21,7 @@ import pytest
 import typer
 from typer.testing import CliRunner
 
+from dadyn import atomic
 from dadyn.data.recording import Recording
 from dadyn.sim import dataset as ds
 
@@ -306,3 +308,19 @@ def test_the_cli_prints_a_cache_warning_as_one_line() -> None:
     assert res.exit_code == 0
     assert res.stderr == ("warning: cache c: a.parquet is missing; simulating the dataset again\n")
     assert [w.category for w in caught] == [UserWarning]
+
+
+def test_an_older_cache_that_cannot_be_written_is_still_read(
+    built: Built, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    folder, tables, _ = built
+    _strip_hashes(folder)
+
+    def read_only(path: Path, *args: object, **kwargs: object) -> Path:
+        raise PermissionError(errno.EACCES, "Permission denied", str(path))
+
+    monkeypatch.setattr(atomic, "atomic_write_text", read_only)
+    with pytest.warns(ds.CacheWarning, match=r"hashes could not be added \(Permission denied\)"):
+        recs = _load(folder.parent)
+    assert [r.recording_id for r in recs] == sorted(tables)
+    assert "files" not in _manifest(folder)
