@@ -411,10 +411,12 @@ def default_dataset(
     last); a folder without its manifest is never read. When two processes build the same
     dataset at once, the first rename wins and the other discards its copy.
 
-    A cached folder is checked with :func:`cache_problems` and read; a file that is missing,
-    truncated, corrupt, extra or unreadable makes it be simulated again, announced by a
-    :class:`CacheWarning`. An older cache whose manifest lists no files is read, checked
-    against the plan, and given its file hashes (also announced).
+    A cached folder is checked with :func:`cache_problems`; a file that is missing,
+    truncated, corrupt or extra makes it be simulated again, announced by a
+    :class:`CacheWarning`. An older cache whose manifest lists no files is read (rebuilt, with
+    the warning, when a table fails to read or a recording is missing) and given its file
+    hashes (also announced). A folder that passes its check holds the bytes the simulator
+    wrote, so its reading errors are raised, not rebuilt.
 
     Returns
     -------
@@ -444,6 +446,8 @@ def default_dataset(
     try:
         recs = read_recording_folder(folder, descriptor=descriptor)
     except RecordingError as exc:
+        if problems is not None:
+            raise
         return build([str(issue) for issue in exc.issues])
     if problems is None:
         ids = sorted(r.recording_id for r in recs)

@@ -23,6 +23,7 @@ from typer.testing import CliRunner
 
 from dadyn import atomic
 from dadyn.data.recording import Recording
+from dadyn.data.validate import RecordingError
 from dadyn.sim import dataset as ds
 
 from .helpers import ROBOTS
@@ -324,3 +325,19 @@ def test_an_older_cache_that_cannot_be_written_is_still_read(
         recs = _load(folder.parent)
     assert [r.recording_id for r in recs] == sorted(tables)
     assert "files" not in _manifest(folder)
+
+
+def test_a_verified_but_unreadable_table_is_an_error_not_a_rebuild(
+    built: Built, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    folder = built[0]
+    garbage = b"PAR1 not a table PAR1"
+    (folder / "test-000.parquet").write_bytes(garbage)
+    manifest = _manifest(folder)
+    for entry in manifest["files"]:
+        if entry["name"] == "test-000.parquet":
+            entry.update(bytes=len(garbage), sha256=hashlib.sha256(garbage).hexdigest())
+    (folder / ds.MANIFEST).write_text(json.dumps(manifest))
+    monkeypatch.setattr(ds, "_build", _no_build)
+    with pytest.raises(RecordingError, match=r"test-000\.parquet"):
+        _load(folder.parent)
