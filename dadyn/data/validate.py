@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 
+from dadyn.data.ranges import check_table
 from dadyn.data.schema import (
     FIN_FREQ_COLUMN,
     SENSOR_COLUMNS,
@@ -317,12 +318,17 @@ def validate_recording(
     source: str,
     descriptor: RobotDescriptor | None = None,
     sidecar: str | None = None,
+    warnings: list[Issue] | None = None,
+    robot_source: str | None = None,
 ) -> list[Issue]:
     """Check a recording's table against its sidecar and, if given, the robot's descriptor.
 
     The table's time step is checked against the sidecar's ``sample_rate``; with a
-    ``descriptor`` the fin count is checked against ``descriptor.n_fins`` and the sidecar's
-    ``sample_rate`` against ``descriptor.sample_rate`` (within 1 %).
+    ``descriptor`` the fin count is checked against ``descriptor.n_fins``, the sidecar's
+    ``sample_rate`` against ``descriptor.sample_rate`` (within 1 %) and its ``robot`` against
+    ``descriptor.name``. A table in the canonical format then gets the physical range checks
+    of :func:`dadyn.data.ranges.check_table`: their errors are returned with the others, their
+    warnings appended to ``warnings``.
 
     Parameters
     ----------
@@ -334,6 +340,10 @@ def validate_recording(
         The robot that made it, or ``None``.
     sidecar
         Where its metadata come from, for messages (default: ``source``).
+    warnings
+        Receives the range checks' warnings (dropped when ``None``).
+    robot_source
+        Where the descriptor comes from (a ``robot.toml``), for messages.
 
     Returns
     -------
@@ -350,6 +360,22 @@ def validate_recording(
         sample_rate=meta.sample_rate if rate_ok else None,
         robot=descriptor.name if descriptor is not None else None,
     )
+    if not problems:
+        ranges = check_table(recording.table, source=source, descriptor=descriptor)
+        problems += ranges.errors
+        if warnings is not None:
+            warnings += ranges.warnings
+    if descriptor is not None and meta.robot != descriptor.name:
+        where = f" ({robot_source})" if robot_source else ""
+        problems.append(
+            Issue(
+                meta_source,
+                None,
+                f"field 'robot' is {meta.robot!r}, but the recording is read as robot "
+                f"{descriptor.name!r}{where}; fix the sidecar's robot or move the recording "
+                "to its robot's folder",
+            )
+        )
     if not meta.recording_id.strip():
         problems.append(Issue(meta_source, None, "field 'recording_id' is empty"))
     if not rate_ok:

@@ -1,4 +1,7 @@
-"""Plausibility checks of imported data: time stamps, sample rates, degrees, stuck sensors.
+"""Plausibility checks of imported data: time stamps, sample rates, stuck sensors.
+
+The degrees heuristics live with the other range checks in :mod:`dadyn.data.ranges` and are
+re-exported here.
 
 Every check names the place it found a problem (:class:`Place`): the file, the column or topic
 and the rows, so that a user can open the log at the line.
@@ -12,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from dadyn.data.schema import ColumnRole, column_role, parse_fin_column
+from dadyn.data.ranges import DEGREES_JUMP, DEGREES_SPAN, degrees_problem
 from dadyn.importers.errors import Issue
 
 __all__ = [
@@ -26,10 +29,6 @@ __all__ = [
     "rate_segments",
 ]
 
-DEGREES_SPAN = 7.0
-"""Largest span [rad] of roll or pitch, and of a yaw step, that radians can show (> 2π)."""
-DEGREES_JUMP = 7.0
-"""A step of a yaw signal larger than this [rad] is a wrap at ±180°: the yaw is in degrees."""
 _RATE_WINDOW = 25
 _RATE_CHANGE = 0.15
 
@@ -217,36 +216,6 @@ def rate_segments(time: np.ndarray) -> list[tuple[int, int, float]]:
 def _rate(steps: np.ndarray) -> float:
     steps = steps[steps > 0]
     return float(1.0 / np.median(steps)) if steps.size else float("nan")
-
-
-def degrees_problem(column: str, values: np.ndarray) -> str | None:
-    """Why an angle column in radians looks like degrees, or ``None``.
-
-    Roll, pitch, fin amplitudes and offsets: any ``|x| > 2π``, or (roll, pitch) a span over
-    7 rad. Yaw and pose yaw, which may be unwrapped: a step over 7 rad between two samples (a
-    wrap at ±180°), or a first value beyond ±2π (an estimate starts wrapped).
-    """
-    role = column_role(column)
-    is_fin = role is ColumnRole.FIN and parse_fin_column(column) is not None
-    if column not in ("roll", "pitch", "yaw", "pose_yaw") and not is_fin:
-        return None
-    x = values[np.isfinite(values)]
-    if x.size == 0:
-        return None
-    lo, hi = float(x.min()), float(x.max())
-    peak = max(abs(lo), abs(hi))
-    if column in ("yaw", "pose_yaw"):
-        steps = np.abs(np.diff(x))
-        if steps.size and float(steps.max()) > DEGREES_JUMP:
-            return f"it jumps by {float(steps.max()):.4g} between two samples (a wrap at ±180°?)"
-        if abs(float(x[0])) > 2 * math.pi:
-            return f"it starts at {float(x[0]):.4g}, beyond ±2π"
-        return None
-    if peak > 2 * math.pi:
-        return f"values reach {lo if abs(lo) > abs(hi) else hi:.4g} (|{column}| > 2π)"
-    if column in ("roll", "pitch") and hi - lo > DEGREES_SPAN:
-        return f"values span {lo:.4g} to {hi:.4g} (more than {DEGREES_SPAN:g} rad)"
-    return None
 
 
 def longest_run(values: np.ndarray) -> tuple[int, int]:

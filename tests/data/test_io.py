@@ -33,7 +33,7 @@ def tricky_recording(recording_id: str = "run1", **kwargs: object) -> Recording:
     rng = np.random.default_rng(7)
     values = rng.normal(size=200) * 10.0 ** rng.integers(-30, 30, size=200)
     values[: len(TRICKY)] = TRICKY
-    rec.table["gyro_x"] = values
+    rec.table["pose_x"] = values
     rec.table["pressure"] = 1e5 + rng.normal(size=200) * 1e-9
     return rec
 

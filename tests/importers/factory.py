@@ -53,15 +53,17 @@ class Truth:
         return np.column_stack([0.1 * t, 0.05 * t, 0.02 * t])
 
     def fins(self, t: np.ndarray, seed: int = 0) -> np.ndarray:
-        """(N, 9): amp1, off1, ..., amp4, off4 [rad] changing every 2 s, and freq [Hz]."""
+        """(N, 9): amp1, off1, ..., amp4, off4 [rad] changing every 2 s, and freq [Hz].
+
+        Fins 1 and 2 are lateral (offsets within ±1.5 rad), fins 3 and 4 vertical (offsets
+        within ±0.04 rad, inside the ±0.05 rad of the built-in robots' vertical fins).
+        """
         rng = np.random.default_rng(seed)
         k = np.floor(t / 2.0).astype(int)
+        spans = [(0.2, 0.8), (-1.5, 1.5), (0.2, 0.8), (-1.5, 1.5)]
+        spans += [(0.2, 0.8), (-0.04, 0.04), (0.2, 0.8), (-0.04, 0.04)]
         table = np.column_stack(
-            [
-                rng.uniform(0.2, 0.8, 1000) if i % 2 == 0 else rng.uniform(-1.5, 1.5, 1000)
-                for i in range(8)
-            ]
-            + [np.full(1000, 1.5)]
+            [rng.uniform(lo, hi, 1000) for lo, hi in spans] + [np.full(1000, 1.5)]
         )
         return table[k]
 
