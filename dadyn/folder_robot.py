@@ -42,6 +42,7 @@ __all__ = [
     "FolderRobotError",
     "check_feature_sets",
     "descriptor_to_toml",
+    "folder_robot",
     "is_robot_path",
     "load_robot_file",
     "resolve_robot",
@@ -199,7 +200,9 @@ class FolderRobot(Robot):
         from dadyn.data.io import read_recording_folder
 
         folder = self.path / self.config.recordings
-        recordings = read_recording_folder(folder, descriptor=self._descriptor)
+        recordings = read_recording_folder(
+            folder, descriptor=self._descriptor, robot_source=str(self.path / ROBOT_FILE)
+        )
         return [self._with_features(r, folder) for r in recordings]
 
     def _with_features(self, recording: Recording, folder: Path) -> Recording:
@@ -226,6 +229,23 @@ class FolderRobot(Robot):
         if problems:
             raise RecordingError(problems)
         return Recording(meta=recording.meta, table=table)
+
+
+def folder_robot(folder: Path | str) -> FolderRobot | None:
+    """The data-folder robot of a folder that holds ``robot.toml``, else ``None``.
+
+    Raises
+    ------
+    FolderRobotError
+        The folder's ``robot.toml`` is invalid.
+    """
+    folder = Path(folder)
+    if not (folder / ROBOT_FILE).is_file():
+        return None
+    ref = str(folder) if is_robot_path(str(folder)) else os.path.join(".", folder)
+    robot = resolve_robot(ref)
+    assert isinstance(robot, FolderRobot)
+    return robot
 
 
 def is_robot_path(ref: str) -> bool:

@@ -176,6 +176,71 @@ def test_recordings_validate_unknown_robot_is_noted(tmp_path) -> None:
     assert "note: robot 'nobot' is not installed" in res.stderr
 
 
+def _smallbot(folder) -> str:
+    """A robot folder ``folder`` named 'smallbot' with Micro-CAT's figures; its robot.toml."""
+    from dadyn.folder_robot import descriptor_to_toml
+    from dadyn_microcat import MICROCAT_DESCRIPTOR
+
+    folder.mkdir()
+    toml = folder / "robot.toml"
+    toml.write_text(descriptor_to_toml(MICROCAT_DESCRIPTOR.model_copy(update={"name": "smallbot"})))
+    return str(toml)
+
+
+def test_recordings_validate_uses_the_folders_robot_toml(tmp_path) -> None:
+    import numpy as np
+
+    from tests.data.factory import canonical_recording
+
+    toml = _smallbot(tmp_path / "smallbot")
+    good = canonical_recording("good", robot="smallbot", n_rows=20)
+    _write(tmp_path / "smallbot", good, "good.parquet")
+    bad = canonical_recording("deg", robot="smallbot", n_rows=20)
+    bad.table["fin1_amp"] = np.degrees(bad.table["fin1_amp"])
+    _write(tmp_path / "smallbot", bad, "deg.parquet")
+    res = invoke("recordings", "validate", str(tmp_path / "smallbot"))
+    assert res.exit_code == 1
+    assert "not installed" not in res.stderr
+    assert f"ok   {tmp_path / 'smallbot' / 'good.parquet'} (20 rows" in res.stdout
+    assert "robot smallbot" in res.stdout
+    line = next(x for x in res.stderr.splitlines() if x.startswith("FAIL"))
+    assert line.startswith(
+        f"FAIL {tmp_path / 'smallbot' / 'deg.parquet'}: column 'fin1_amp', row 0"
+    )
+    assert "amplitude_range [0, 0.96] rad of fin 'front_left' of robot 'smallbot'" in line
+    res = invoke("recordings", "validate", str(tmp_path / "smallbot" / "good.parquet"))
+    assert res.exit_code == 0 and "not installed" not in res.stderr
+    assert toml.endswith("robot.toml")
+
+
+def test_recordings_validate_refuses_a_sidecar_of_another_robot(tmp_path) -> None:
+    from tests.data.factory import canonical_recording
+
+    toml = _smallbot(tmp_path / "smallbot")
+    _write(tmp_path / "smallbot", canonical_recording("u", robot="ucat", n_rows=20), "u.csv")
+    res = invoke("recordings", "validate", str(tmp_path / "smallbot"))
+    assert res.exit_code == 1
+    assert (
+        f"FAIL {tmp_path / 'smallbot' / 'u.json'}: field 'robot' is 'ucat', but the recording "
+        f"is read as robot 'smallbot' ({toml}); fix the sidecar's robot or move the recording "
+        "to its robot's folder"
+    ) in res.stderr
+
+
+def test_recordings_validate_prints_range_warnings(tmp_path) -> None:
+    from tests.data.factory import canonical_recording
+
+    rec = canonical_recording("s", n_rows=200)
+    rec.table.loc[50, "acc_y"] = 20.0
+    _write(tmp_path, rec, "s.parquet")
+    res = invoke("recordings", "validate", str(tmp_path / "s.parquet"))
+    assert res.exit_code == 0, res.output
+    assert (
+        f"warning: {tmp_path / 's.parquet'}: column 'acc_y', row 50: single-sample spikes"
+        in res.stderr
+    )
+
+
 def test_recordings_validate_missing_path(tmp_path) -> None:
     res = invoke("recordings", "validate", str(tmp_path / "nope.csv"))
     assert res.exit_code == 1

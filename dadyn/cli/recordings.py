@@ -55,30 +55,57 @@ def _sidecar_descriptor(name: str) -> RobotDescriptor | None:
         return None
 
 
+def _folder_descriptor(
+    f: Path, folders: dict[Path, tuple[RobotDescriptor, str] | None]
+) -> tuple[RobotDescriptor, str] | None:
+    """The descriptor of the robot folder that holds ``f`` (and its ``robot.toml``), if any."""
+    from dadyn.folder_robot import ROBOT_FILE, folder_robot
+
+    parent = f.parent
+    if parent not in folders:
+        robot = folder_robot(parent)
+        folders[parent] = None if robot is None else (robot.descriptor(), str(parent / ROBOT_FILE))
+    return folders[parent]
+
+
 @recordings_app.command("validate")
 def recordings_validate(
     paths: Annotated[list[Path], typer.Argument(help="Recording files or folders of them.")],
     robot: Annotated[
         str | None,
-        typer.Option(help="Check against this robot (default: the sidecar's). " + ROBOT_REF_HELP),
+        typer.Option(
+            help="Check against this robot (default: the folder's robot.toml, else the "
+            "sidecar's). " + ROBOT_REF_HELP
+        ),
     ] = None,
 ) -> None:
-    """Validate canonical recordings (CSV or Parquet with a JSON sidecar); exit 1 on errors."""
+    """Validate canonical recordings (CSV or Parquet with a JSON sidecar); exit 1 on errors.
+
+    Range checks (:mod:`dadyn.data.ranges`) print their warnings and pass."""
     from dadyn.data.io import read_recording
     from dadyn.data.validate import RecordingError
+    from dadyn.errors import Issue
     from dadyn.folder_robot import resolve_robot
 
     files = _recording_files(paths)
     descriptors: dict[str, RobotDescriptor | None] = {}
+    folders: dict[Path, tuple[RobotDescriptor, str] | None] = {}
     if robot:
         descriptors[robot] = resolve_robot(robot).descriptor()
     bad = 0
     for f in files:
+        warnings: list[Issue] = []
         try:
-            name = robot or read_recording(f, validate=False).meta.robot
-            if name not in descriptors:
-                descriptors[name] = _sidecar_descriptor(name)
-            rec = read_recording(f, descriptor=descriptors[name])
+            found = None if robot else _folder_descriptor(f, folders)
+            if found is not None:
+                descriptor, where = found
+                name = descriptor.name
+            else:
+                name = robot or read_recording(f, validate=False).meta.robot
+                if name not in descriptors:
+                    descriptors[name] = _sidecar_descriptor(name)
+                descriptor, where = descriptors[name], None
+            rec = read_recording(f, descriptor=descriptor, warnings=warnings, robot_source=where)
         except RecordingError as exc:
             bad += 1
             typer.echo(f"FAIL {exc}", err=True)
@@ -87,5 +114,7 @@ def recordings_validate(
                 f"[green]ok[/]   {f} ({len(rec.table)} rows, {rec.duration:.1f} s, robot {name})",
                 soft_wrap=True,
             )
+        for w in warnings:
+            typer.echo(f"warning: {w}", err=True)
     if bad:
         raise CliError(f"{bad} of {len(files)} recording(s) failed validation")

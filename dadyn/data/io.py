@@ -132,6 +132,8 @@ def read_recording(
     *,
     descriptor: RobotDescriptor | None = None,
     validate: bool = True,
+    warnings: list[Issue] | None = None,
+    robot_source: str | None = None,
 ) -> Recording:
     """Read a recording table and its sidecar.
 
@@ -144,6 +146,10 @@ def read_recording(
         against it.
     validate
         Check the table (:func:`~dadyn.data.validate.validate_recording`).
+    warnings
+        Receives the range checks' warnings (see :mod:`dadyn.data.ranges`).
+    robot_source
+        Where ``descriptor`` comes from (a ``robot.toml``), for messages.
 
     Returns
     -------
@@ -178,7 +184,12 @@ def read_recording(
     recording = Recording(meta=meta, table=table)
     if validate:
         problems = validate_recording(
-            recording, source=str(path), descriptor=descriptor, sidecar=str(sidecar)
+            recording,
+            source=str(path),
+            descriptor=descriptor,
+            sidecar=str(sidecar),
+            warnings=warnings,
+            robot_source=robot_source,
         )
         if problems:
             raise RecordingError(problems)
@@ -251,6 +262,7 @@ def read_recording_folder(
     *,
     descriptor: RobotDescriptor | None = None,
     validate: bool = True,
+    robot_source: str | None = None,
 ) -> list[Recording]:
     """Read every recording in a folder (not its subfolders), sorted by recording id.
 
@@ -266,6 +278,8 @@ def read_recording_folder(
         The robot that made the recordings (see :func:`read_recording`).
     validate
         Check every table.
+    robot_source
+        Where ``descriptor`` comes from (a ``robot.toml``), for messages.
 
     Returns
     -------
@@ -299,7 +313,9 @@ def read_recording_folder(
         if len(by_sidecar[sidecar_path(table)]) > 1:
             continue
         try:
-            rec = read_recording(table, descriptor=descriptor, validate=validate)
+            rec = read_recording(
+                table, descriptor=descriptor, validate=validate, robot_source=robot_source
+            )
         except RecordingError as exc:
             problems.extend(exc.issues)
         else:

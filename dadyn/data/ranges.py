@@ -257,7 +257,8 @@ def _wrap(x: np.ndarray) -> np.ndarray:
 
 def spike_rows(values: np.ndarray, *, angle: bool = False) -> np.ndarray:
     """Indices of single-sample spikes: both steps into and out of the sample are beyond
-    :data:`SPIKE_Z` robust z-scores, in opposite directions.
+    :data:`SPIKE_Z` robust z-scores, in opposite directions, and its two neighbours differ by
+    less than half the smaller step (the sample stands out alone, not a fast swing).
 
     The z-score of a step is its distance from the median step over the MAD of the steps
     (``scipy.stats.median_abs_deviation``, normal scale). For a held or quantised signal, whose
@@ -280,9 +281,14 @@ def spike_rows(values: np.ndarray, *, angle: bool = False) -> np.ndarray:
         return np.empty(0, dtype=np.int64)
     with np.errstate(over="ignore", invalid="ignore"):
         z = (steps - centre) / scale
+        skip = steps[:-1] + steps[1:]
+        small = np.minimum(np.abs(steps[:-1]), np.abs(steps[1:]))
     into, out_of = z[:-1], z[1:]
     spike = (
-        (np.abs(into) > SPIKE_Z) & (np.abs(out_of) > SPIKE_Z) & (np.sign(into) != np.sign(out_of))
+        (np.abs(into) > SPIKE_Z)
+        & (np.abs(out_of) > SPIKE_Z)
+        & (np.sign(into) != np.sign(out_of))
+        & (np.abs(skip) < small / 2)
     )
     return finite[np.flatnonzero(spike) + 1]
 

@@ -8,7 +8,6 @@ mapping and its SHA-256) and the import report ``<recording>.import.json``.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,7 +29,7 @@ from dadyn.data.schema import (
     fin_indices,
     known_columns,
 )
-from dadyn.folder_robot import ROBOT_FILE, is_robot_path, resolve_robot
+from dadyn.folder_robot import ROBOT_FILE, folder_robot, resolve_robot
 from dadyn.importers.checks import DEGREES_JUMP, degrees_problem, longest_run
 from dadyn.importers.errors import Issue, MappingError, SourceError
 from dadyn.importers.mapping import AccelerationSpec, ImportMapping, SourceKind, load_mapping
@@ -604,9 +603,9 @@ def _robot(
     from dadyn.registry import registry
 
     toml = out_dir / ROBOT_FILE
-    if toml.is_file():
-        ref = str(out_dir) if is_robot_path(str(out_dir)) else os.path.join(".", out_dir)
-        descriptor = resolve_robot(ref).descriptor()
+    folder = folder_robot(out_dir)
+    if folder is not None:
+        descriptor = folder.descriptor()
         for given, flag in ((robot, "--robot"), (mapping.robot, "the mapping's robot")):
             if given is not None and given != descriptor.name:
                 raise MappingError(
