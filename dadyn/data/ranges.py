@@ -67,6 +67,7 @@ __all__ = [
     "check_table",
     "column_bounds",
     "degrees_problem",
+    "rows_text",
     "spike_rows",
 ]
 
@@ -221,24 +222,36 @@ def bound_of(name: str, bounds: dict[str, Bound]) -> Bound | None:
     return None
 
 
-def _rows_text(rows: np.ndarray, n: int) -> str:
+def rows_text(rows: np.ndarray, n: int) -> str:
+    """``3 of 500 rows (rows 7, 9, 12)``, listing the first five."""
     shown = ", ".join(str(int(r)) for r in rows[:5])
     more = ", ..." if rows.size > 5 else ""
     return f"{rows.size} of {n} rows (rows {shown}{more})"
 
 
 def check_column(
-    name: str, values: np.ndarray, bound: Bound, locate: Locate, out: RangeCheck
+    name: str,
+    values: np.ndarray,
+    bound: Bound,
+    locate: Locate,
+    out: RangeCheck,
+    *,
+    rows: np.ndarray | None = None,
 ) -> None:
-    """Add the issue of ``values`` beyond ``bound`` (NaN is ignored) to ``out``."""
+    """Add the issue of ``values`` beyond ``bound`` (NaN is ignored) to ``out``.
+
+    ``rows`` gives the row number shown for each value (default: its index); ``locate`` gets
+    the offending indices.
+    """
     with np.errstate(invalid="ignore"):
         beyond = np.flatnonzero((values < bound.lo) | (values > bound.hi))
     if beyond.size == 0:
         return
     worst = values[beyond[np.argmax(np.abs(values[beyond]))]]
     n = int(np.isfinite(values).sum())
+    shown = beyond if rows is None else rows[beyond]
     text = (
-        f"{name} reaches {float(worst):.6g}, beyond {bound.why} in {_rows_text(beyond, n)}; "
+        f"{name} reaches {float(worst):.6g}, beyond {bound.why} in {rows_text(shown, n)}; "
         f"{bound.fix}"
     )
     scale = max(abs(bound.lo), abs(bound.hi))
@@ -368,7 +381,7 @@ def check_table(
             if spikes.size:
                 message = (
                     f"single-sample spikes (robust z-score of the steps into and out of them "
-                    f"> {SPIKE_Z:g}) in {_rows_text(spikes, len(values))}; remove them at the "
+                    f"> {SPIKE_Z:g}) in {rows_text(spikes, len(values))}; remove them at the "
                     "source, or re-import the log (the importer drops spikes before resampling)"
                 )
                 out.warnings.append(locate(message, spikes))

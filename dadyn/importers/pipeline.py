@@ -19,6 +19,17 @@ import pandas as pd
 from dadyn.atomic import atomic_write_text, exists_error
 from dadyn.data.io import sidecar_path, write_recording
 from dadyn.data.labels import labels_from_poses
+from dadyn.data.ranges import (
+    SPIKE_COLUMNS,
+    SPIKE_Z,
+    Bound,
+    RangeCheck,
+    bound_of,
+    check_column,
+    column_bounds,
+    rows_text,
+    spike_rows,
+)
 from dadyn.data.recording import Recording, RecordingMeta, Split
 from dadyn.data.schema import (
     FIN_FREQ_COLUMN,
@@ -92,20 +103,67 @@ def _span_text(s: Signal) -> str:
     return f"{s.name} {t[0]:.3f}–{t[-1]:.3f} s" if t.size else f"{s.name} (no values)"
 
 
-def _check_signal(
-    s: Signal, mapping: ImportMapping, errors: list[Issue], warnings: list[str]
+def _drop_spikes(s: Signal, warnings: list[str]) -> None:
+    """Set a sensor's single-sample spikes to NaN before resampling, so that no filter
+    smears them over the rows around; the warning names the source rows."""
+    if s.kind != "linear" or s.name not in SPIKE_COLUMNS:
+        return
+    spikes = spike_rows(s.values, angle=s.name in _WRAPPED)
+    if spikes.size == 0:
+        return
+    rows = s.rows[spikes]
+    worst = s.values[spikes[np.argmax(np.abs(s.values[spikes]))]]
+    where = s.place.issue("", int(rows[0])).where
+    warnings.append(
+        f"{where}: {s.name}: {rows_text(rows, s.values.size)} dropped as single-sample spikes "
+        f"(robust z-score of the steps into and out of them > {SPIKE_Z:g}; worst "
+        f"{float(worst):.6g} in SI units) before resampling, and interpolated over; check the "
+        "sensor or its logger"
+    )
+    s.values = s.values.copy()
+    s.values[spikes] = np.nan
+
+
+def _check_ranges(
+    s: Signal, bounds: dict[str, Bound], errors: list[Issue], warnings: list[str]
 ) -> None:
-    """All-NaN and stuck sensors, and angles that look like degrees."""
+    """The physical range of a signal's SI values (:mod:`dadyn.data.ranges`), at source rows."""
+    bound = bound_of(s.name, bounds)
+    if bound is None:
+        return
+    found = RangeCheck()
+
+    def locate(message: str, idx: np.ndarray) -> Issue:
+        hint = f" ({s.unit_hint})" if s.unit_hint else ""
+        return s.place.issue(f"{message}{hint}", int(s.rows[idx[0]]))
+
+    check_column(s.name, s.values, bound, locate, found, rows=s.rows)
+    errors += found.errors
+    warnings += [f"{w.where}: {w.message}" for w in found.warnings]
+
+
+def _check_signal(
+    s: Signal,
+    mapping: ImportMapping,
+    bounds: dict[str, Bound],
+    errors: list[Issue],
+    warnings: list[str],
+) -> None:
+    """All-NaN and stuck sensors, spikes (dropped), angles that look like degrees, and values
+    beyond their physical range."""
     finite = np.isfinite(s.values)
     if s.kind in ("linear", "hold") and not finite.any():
         errors.append(s.place.issue(f"all {s.values.size} values are missing (NaN)"))
         return
-    if mapping.checks.degrees:
-        why = degrees_problem(s.name, s.values)
-        if why:
-            errors.append(s.place.issue(f"{s.name}: {why}: looks like degrees; {s.unit_hint}"))
+    _drop_spikes(s, warnings)
+    why = degrees_problem(s.name, s.values) if mapping.checks.degrees else None
+    if why:
+        errors.append(s.place.issue(f"{s.name}: {why}: looks like degrees; {s.unit_hint}"))
+    else:
+        _check_ranges(s, bounds, errors, warnings)
     if s.kind != "linear" or s.name not in SENSOR_COLUMNS:
         return
+    finite = np.isfinite(s.values)
     values, times, rows = s.values[finite], s.time[finite], s.rows[finite]
     start, length = longest_run(values)
     if length == values.size and length >= _MIN_STUCK_SAMPLES:
@@ -325,11 +383,19 @@ class Assembled:
     """Source time [s since the source's origin] of the table's first row."""
 
 
-def _check_signals(data: SourceData, mapping: ImportMapping, warnings: list[str]) -> None:
+def _check_signals(
+    data: SourceData,
+    mapping: ImportMapping,
+    warnings: list[str],
+    descriptor: RobotDescriptor | None,
+) -> None:
     errors: list[Issue] = []
+    bounds = column_bounds(descriptor, gravity=True)
     for s in data.signals:
         if s.kind != "constant":
-            _check_signal(s, mapping, errors, warnings)
+            _check_signal(s, mapping, bounds, errors, warnings)
+        else:
+            _check_ranges(s, bounds, errors, warnings)
     if errors:
         raise SourceError(errors)
 
@@ -419,8 +485,17 @@ def _resample(
     return columns
 
 
-def assemble(data: SourceData, mapping: ImportMapping, accel: AccelerationSpec) -> Assembled:
+def assemble(
+    data: SourceData,
+    mapping: ImportMapping,
+    accel: AccelerationSpec,
+    descriptor: RobotDescriptor | None = None,
+) -> Assembled:
     """Check, resample and complete a source's signals into a canonical table.
+
+    Single-sample spikes of sensors are dropped before resampling (a warning names them);
+    values beyond the physical ranges of :mod:`dadyn.data.ranges` (those of ``descriptor``'s
+    size and fins when it is given) are errors, or warnings for a few rows.
 
     Returns
     -------
@@ -431,12 +506,13 @@ def assemble(data: SourceData, mapping: ImportMapping, accel: AccelerationSpec) 
     Raises
     ------
     SourceError
-        Every problem found: all-NaN or stuck sensors, angles that look like degrees, gaps
+        Every problem found: all-NaN or stuck sensors, angles that look like degrees, values
+        beyond their physical range, gaps
         longer than ``max_gap``, signals that do not overlap, labels that cannot be had.
     """
     warnings = list(data.warnings)
     rate = mapping.sample_rate
-    _check_signals(data, mapping, warnings)
+    _check_signals(data, mapping, warnings, descriptor)
     start, end = _span(data.signals, rate, str(data.path))
     warnings += _cut_warnings(data.signals, start, end)
     grid = make_grid(start, end, rate)
@@ -747,7 +823,7 @@ def import_log(
     rid, target, report_file = _target(source, recording_id, out_dir, table_format, force)
 
     data = fmt.read(source, spec)
-    made = assemble(data, spec, _acceleration(spec, fmt.mapping_kind))
+    made = assemble(data, spec, _acceleration(spec, fmt.mapping_kind), descriptor)
     split = split or spec.split
     if split is None:
         made.warnings.append("no split hint: pass --split train|val|test (dadyn run needs one)")

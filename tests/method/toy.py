@@ -2,7 +2,8 @@
 
 Velocity follows the fin commands through a first-order lag whose gain differs per robot, and
 the IMU sees its derivative; the "small" robot is slower and noisier. Not physics: just enough
-structure for the pipeline to learn something in seconds.
+structure for the pipeline to learn something in seconds, within the physical ranges of the
+built-in robots (the vertical fins 3 and 4 keep their offsets within ±0.04 rad).
 """
 
 from __future__ import annotations
@@ -40,9 +41,10 @@ def toy_recording(
     cols["acc_y"] += np.gradient(v[:, 1], t)
     cols["gyro_z"] += v[:, 2]
     cols["pressure"] = 101325 + 9810 * (1 + 0.1 * np.sin(t / 7)) + rng.normal(0, 20, n)
+    vertical = 0.04 / np.pi
     for i in range(4):
         cols[f"fin{i + 1}_amp"] = seg[:, i]
-        cols[f"fin{i + 1}_offset"] = off[:, i]
+        cols[f"fin{i + 1}_offset"] = off[:, i] * (vertical if i >= 2 else 1.0)
     cols["fin_freq"] = np.full(n, 1.0)
     cols["vx"], cols["vy"], cols["wz"] = v[:, 0], v[:, 1], v[:, 2]
     meta = RecordingMeta(robot=robot, recording_id=recording_id, sample_rate=50.0, split=split)
