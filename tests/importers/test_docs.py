@@ -32,3 +32,16 @@ def test_the_bag_mappings_are_valid() -> None:
 def test_the_features_table_parses() -> None:
     features, issues = _features(tomllib.loads(BLOCKS[-1])["features"], "robot.toml")
     assert issues == [] and features["fin3_amp"] == "fin1_amp" and features["fin4_amp"] == 0.0
+
+
+def test_the_range_table_states_the_bounds_in_use() -> None:
+    from dadyn.data import ranges
+
+    text = DOC.read_text(encoding="utf-8")
+    assert f"robust z-score of {ranges.SPIKE_Z:g}" in text
+    assert f"±{ranges.MAX_BODY_LENGTHS_PER_S:g} · `L` per second" in text
+    assert f"{ranges.PRESSURE_MIN / 1e5:g}e5 Pa to" in text
+    assert f"{ranges.MAX_DEPTH:g} m of sea water" in text
+    assert f"{ranges.FIN_TOLERANCE:.0%} of its width + {ranges.FIN_TOLERANCE_ABS:g}" in text
+    assert f"more than {ranges.ERROR_FRACTION:.0%} of the rows" in text
+    assert f"exceeds {ranges.HARD_FACTOR:g}× the bound" in text
