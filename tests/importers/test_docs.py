@@ -42,6 +42,6 @@ def test_the_range_table_states_the_bounds_in_use() -> None:
     assert f"±{ranges.MAX_BODY_LENGTHS_PER_S:g} · `L` per second" in text
     assert f"{ranges.PRESSURE_MIN / 1e5:g}e5 Pa to" in text
     assert f"{ranges.MAX_DEPTH:g} m of sea water" in text
-    assert f"{ranges.FIN_TOLERANCE:.0%} of its width + {ranges.FIN_TOLERANCE_ABS:g}" in text
-    assert f"more than {ranges.ERROR_FRACTION:.0%} of the rows" in text
+    assert f"{ranges.FIN_TOLERANCE * 100:g} % of its width + {ranges.FIN_TOLERANCE_ABS:g}" in text
+    assert f"more than {ranges.ERROR_FRACTION * 100:g} % of the rows" in text
     assert f"exceeds {ranges.HARD_FACTOR:g}× the bound" in text
