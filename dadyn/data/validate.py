@@ -312,6 +312,17 @@ def _check_time(add: _Add, time: np.ndarray, sample_rate: float | None) -> None:
         )
 
 
+def _other_robot(source: str, named: str, robot: str, robot_source: str | None) -> Issue:
+    """A sidecar that names another robot than the one it is read as."""
+    where = f" ({robot_source})" if robot_source else ""
+    return Issue(
+        source,
+        None,
+        f"field 'robot' is {named!r}, but the recording is read as robot {robot!r}{where}; "
+        "fix the sidecar's robot or move the recording to its robot's folder",
+    )
+
+
 def validate_recording(
     recording: Recording,
     *,
@@ -366,16 +377,7 @@ def validate_recording(
         if warnings is not None:
             warnings += ranges.warnings
     if descriptor is not None and meta.robot != descriptor.name:
-        where = f" ({robot_source})" if robot_source else ""
-        problems.append(
-            Issue(
-                meta_source,
-                None,
-                f"field 'robot' is {meta.robot!r}, but the recording is read as robot "
-                f"{descriptor.name!r}{where}; fix the sidecar's robot or move the recording "
-                "to its robot's folder",
-            )
-        )
+        problems.append(_other_robot(meta_source, meta.robot, descriptor.name, robot_source))
     if not meta.recording_id.strip():
         problems.append(Issue(meta_source, None, "field 'recording_id' is empty"))
     if not rate_ok:

@@ -22,11 +22,17 @@ from dadyn.testing import check_aligner, check_robot
 
 
 def _recording(recording_id: str, split: str, n: int = 200) -> Recording:
-    """A canonical SeaBee recording: 50 Hz, four fins, labels."""
+    """A canonical SeaBee recording: 50 Hz, four fins, labels, values in physical ranges
+    (absolute pressure in Pa, small angles and rates, fin commands within SeaBee's ranges)."""
     rng = np.random.default_rng(0)
     table = pd.DataFrame({"time": np.arange(n) / SEABEE.sample_rate})
-    for column in [*SENSOR_COLUMNS[1:], *fin_columns(SEABEE.n_fins), "vx", "vy", "wz"]:
-        table[column] = rng.normal(size=n)
+    fins = fin_columns(SEABEE.n_fins)
+    for column in [*SENSOR_COLUMNS[1:], *fins, "vx", "vy", "wz"]:
+        table[column] = 0.1 * rng.normal(size=n)
+    table["pressure"] = 1.1e5 + 100.0 * rng.normal(size=n)
+    for column in fins:
+        low, high = (0.6, 2.0) if column == "fin_freq" else (0.0, 0.04)
+        table[column] = rng.uniform(low, high, size=n)
     meta = RecordingMeta(
         robot="seabee", recording_id=recording_id, sample_rate=SEABEE.sample_rate, split=split
     )
