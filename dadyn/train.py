@@ -210,6 +210,57 @@ class LabelScaler:
         return y * self.std + self.mean
 
 
+@dataclass(frozen=True)
+class EarlyStopping:
+    """Validation for :func:`train_regressor`: score ``val``'s labelled windows after every
+    epoch (the training loss's standardised MSE), keep the weights of the best epoch, and stop
+    ``patience`` epochs after it."""
+
+    val: list[WindowSet]
+    patience: int = 10
+    label_scales: list[torch.Tensor] | None = None
+    """One (3,) divisor per validation set, as ``train_regressor``'s ``label_scales``."""
+
+
+@dataclass(frozen=True)
+class FineTune:
+    """Options of :func:`train_regressor` beyond the baselines' defaults.
+
+    Attributes
+    ----------
+    params
+        The parameters to optimise (default: all of the model's), e.g. the head alone.
+    scaler
+        A fixed label scaler (default: fitted on the training labels), e.g. the pre-trained
+        network's, so that fine-tuning starts from its predictions.
+    set_weights
+        One loss weight per training set: the MSE becomes the weighted mean over windows.
+    early_stopping
+        Validation-based early stopping.
+    """
+
+    params: list[nn.Parameter] | None = None
+    scaler: LabelScaler | None = None
+    set_weights: list[float] | None = None
+    early_stopping: EarlyStopping | None = None
+
+
+def _weighted_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    per_window = ((pred - target) ** 2).mean(dim=1)
+    return (per_window * weight).sum() / weight.sum()
+
+
+@torch.no_grad()
+def _val_mse(
+    model: nn.Module, scaler: LabelScaler, val: list[WindowSet], scales: list[torch.Tensor]
+) -> float:
+    model.eval()
+    preds = [model(s.x()) for s in val]
+    ys = [scaler.forward(s.y() / c) for s, c in zip(val, scales, strict=True)]
+    model.train()
+    return float(F.mse_loss(torch.cat(preds), torch.cat(ys)))
+
+
 def train_regressor(
     model: nn.Module,
     sets: list[WindowSet],
@@ -219,14 +270,18 @@ def train_regressor(
     reporter: Reporter | None = None,
     stage: str = "regressor",
     label_scales: list[torch.Tensor] | None = None,
+    tune: FineTune | None = None,
 ) -> tuple[History, LabelScaler]:
     """Train a supervised baseline on the labelled windows of ``sets`` (MSE, standardised
     labels); an epoch is one pass over all of them.
 
     ``label_scales`` (one (3,) tensor per set) divides each set's labels first, e.g. to train
-    on dimensionless velocities; predictions are then in those units.
+    on dimensionless velocities; predictions are then in those units. ``tune`` fine-tunes
+    (:class:`FineTune`); with early stopping the history has ``val_mse`` per epoch and the
+    model ends with the best epoch's weights.
     """
     reporter = reporter or NullReporter()
+    tune = tune or FineTune()
     gen = torch.Generator().manual_seed(seed)
     labelled = [s.labelled() for s in sets]
     if sum(len(s) for s in labelled) == 0:
@@ -234,8 +289,12 @@ def train_regressor(
     scales = label_scales or [torch.ones(3) for _ in sets]
     owner = torch.cat([torch.full((len(s),), k) for k, s in enumerate(labelled)])
     local = torch.cat([torch.arange(len(s)) for s in labelled])
-    scaler = LabelScaler.fit(torch.cat([s.y() / c for s, c in zip(labelled, scales, strict=True)]))
-    opt = make_adam([{"params": model.parameters()}], config.lr)
+    scaler = tune.scaler or LabelScaler.fit(
+        torch.cat([s.y() / c for s, c in zip(labelled, scales, strict=True)])
+    )
+    params = tune.params if tune.params is not None else model.parameters()
+    opt = make_adam([{"params": params}], config.lr)
+    stopper = _Stopper(model, tune.early_stopping, scaler)
     n = len(owner)
     steps = math.ceil(n / config.batch_size)
     history = History()
@@ -246,23 +305,65 @@ def train_regressor(
         total = 0.0
         for step in range(steps):
             idx = perm[step * config.batch_size : (step + 1) * config.batch_size]
-            xs, ys = [], []
+            xs, ys, ws = [], [], []
             for k, s in enumerate(labelled):
                 sel = local[idx[owner[idx] == k]]
                 if len(sel):
                     xs.append(s.x(sel))
                     ys.append(s.y(sel) / scales[k])
-            loss = F.mse_loss(model(torch.cat(xs)), scaler.forward(torch.cat(ys)))
+                    if tune.set_weights is not None:
+                        ws.append(torch.full((len(sel),), float(tune.set_weights[k])))
+            pred, goal = model(torch.cat(xs)), scaler.forward(torch.cat(ys))
+            loss = _weighted_mse(pred, goal, torch.cat(ws)) if ws else F.mse_loss(pred, goal)
             _check("L_mse", loss, stage, epoch, step)
             opt.zero_grad(set_to_none=True)
             loss.backward()
             opt.step()
             total += loss.item()
         history.add({"mse": total}, steps)
+        stop = stopper.after_epoch(history, epoch)
         reporter.advance(stage, history.last())
+        if stop:
+            break
     reporter.end(stage)
+    stopper.restore()
     model.eval()
     return history, scaler
+
+
+class _Stopper:
+    """Keeps the best validation epoch's weights for :func:`train_regressor`."""
+
+    def __init__(
+        self,
+        model: nn.Module,
+        rule: EarlyStopping | None,
+        scaler: LabelScaler,
+    ) -> None:
+        self.model, self.rule, self.scaler = model, rule, scaler
+        self.val = [] if rule is None else [s.labelled() for s in rule.val]
+        given = None if rule is None else rule.label_scales
+        self.scales = given or [torch.ones(3) for _ in self.val]
+        if rule is not None and sum(len(s) for s in self.val) == 0:
+            raise ValueError("early stopping needs labelled validation windows; none given")
+        self.best = math.inf
+        self.best_epoch = -1
+        self.state: dict[str, torch.Tensor] | None = None
+
+    def after_epoch(self, history: History, epoch: int) -> bool:
+        """Score the epoch; True when training should stop."""
+        if self.rule is None:
+            return False
+        mse = _val_mse(self.model, self.scaler, self.val, self.scales)
+        history.losses.setdefault("val_mse", []).append(mse)
+        if mse < self.best:
+            self.best, self.best_epoch = mse, epoch
+            self.state = {k: v.detach().clone() for k, v in self.model.state_dict().items()}
+        return epoch - self.best_epoch >= self.rule.patience
+
+    def restore(self) -> None:
+        if self.state is not None:
+            self.model.load_state_dict(self.state)
 
 
 @torch.no_grad()

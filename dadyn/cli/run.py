@@ -55,6 +55,17 @@ def run(
     probe: Annotated[str | None, typer.Option(help="Probe plugin (default linear).")] = None,
     epochs: EpochsOpt = None,
     seed: Annotated[int | None, typer.Option(help="Seed of the run (default 0).")] = None,
+    target_minutes: Annotated[
+        float | None,
+        typer.Option(help="Labelled minutes of the target's training recordings (default all)."),
+    ] = None,
+    target_val_minutes: Annotated[
+        float | None,
+        typer.Option(help="Labelled minutes of its validation recordings (default all)."),
+    ] = None,
+    rows: Annotated[
+        str | None, typer.Option(help="Rows of the table: paper (default), few-shot or all.")
+    ] = None,
     out: Annotated[Path | None, typer.Option(help="Run folder (default runs/<names>).")] = None,
     config: ConfigOpt = None,
     override: Annotated[
@@ -83,6 +94,9 @@ def run(
         "probe.name": probe,
         "train.epochs": epochs,
         "seed": seed,
+        "target_labels.minutes": target_minutes,
+        "target_labels.val_minutes": target_val_minutes,
+        "rows": rows,
     }
     cfg = experiment_config(config, flags, override or [], cache_dir=cache_dir)
     run_dir, src_label, tgt_label = _run_dir(cfg, out, force)

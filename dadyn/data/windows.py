@@ -7,6 +7,7 @@ the start index of every window; windows are strided views of it
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -168,3 +169,135 @@ def make_window_set(
         config=config,
         times=None if times is None else torch.from_numpy(np.concatenate(times)),
     )
+
+
+@dataclass(frozen=True)
+class LabelSegment:
+    """A contiguous stretch of one recording whose whole windows keep their labels.
+
+    ``start``/``stop`` index the recording's own samples (``stop`` exclusive); ``t_start`` and
+    ``t_end`` are the time stamps [s] of its first and last sample.
+    """
+
+    recording: str
+    start: int
+    stop: int
+    t_start: float
+    t_end: float
+    windows: int
+
+    def as_dict(self) -> dict[str, object]:
+        return {
+            "recording": self.recording,
+            "start_s": self.t_start,
+            "end_s": self.t_end,
+            "samples": self.stop - self.start,
+            "windows": self.windows,
+        }
+
+
+def _recording_bounds(ws: WindowSet) -> list[tuple[int, int]]:
+    """(first, stop) sample of each recording in ``ws.samples``: a split's set, as
+    :func:`make_window_set` cuts it, has a window at each recording's first sample."""
+    firsts = [int(ws.starts[ws.recording == k].min()) for k in range(len(ws.recording_ids))]
+    stops = [*firsts[1:], int(ws.samples.shape[0])]
+    return list(zip(firsts, stops, strict=True))
+
+
+def sample_rate(ws: WindowSet) -> float:
+    """Samples per second, from the median step of the time stamps inside recordings."""
+    if ws.times is None:
+        raise ValueError("this window set was built without time stamps")
+    steps = torch.diff(ws.times)
+    return float(1.0 / steps[steps > 0].median())
+
+
+def label_budget(
+    ws: WindowSet, minutes: float | None, *, seed: int | tuple[int, ...], name: str = "target"
+) -> tuple[WindowSet, list[LabelSegment]]:
+    """A copy of ``ws`` whose labels are kept only on ``minutes`` of contiguous recording.
+
+    The budget is ``⌊minutes · 60 · rate⌋`` samples. Recordings are taken in an order drawn
+    from ``seed``: whole while the rest of the budget covers one, then one segment of what
+    is left, starting at a window start drawn from ``seed``. A window keeps its label only when
+    all its samples lie inside a segment (whole windows only); every other label is NaN, so
+    :meth:`WindowSet.labelled` drops those windows while their inputs stay in the set.
+    ``None``, or more minutes than ``ws`` holds, keeps every label (one segment per recording).
+
+    Raises
+    ------
+    ValueError
+        A negative budget, or a positive one shorter than one window (naming ``name`` and the
+        window length).
+    """
+    bounds = _recording_bounds(ws)
+    length = ws.config.length
+    rate = sample_rate(ws)
+    if minutes is not None and minutes < 0:
+        raise ValueError(f"{name}: the label budget must be ≥ 0 minutes, got {minutes}")
+    total = sum(b - a for a, b in bounds)
+    budget = total if minutes is None else min(math.floor(minutes * 60 * rate + 1e-6), total)
+    if 0 < budget < length:
+        raise ValueError(
+            f"{name}: a label budget of {minutes} min is {budget} samples, shorter than one "
+            f"window ({length} samples, {length / rate:.2f} s); give at least that, or 0"
+        )
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(bounds)) if budget < total else np.arange(len(bounds))
+    spans: list[tuple[int, int, int]] = []
+    left = budget
+    for k in order.tolist():
+        first, stop = bounds[k]
+        n = stop - first
+        if left <= 0:
+            break
+        if left >= n:
+            spans.append((k, 0, n))
+            left -= n
+            continue
+        local = (ws.starts[ws.recording == k] - first).numpy()
+        allowed = local[local + left <= n]
+        at = int(allowed[rng.integers(len(allowed))]) if len(allowed) else 0
+        spans.append((k, at, at + left))
+        left = 0
+    return _keep_spans(ws, bounds, sorted(spans))
+
+
+def _keep_spans(
+    ws: WindowSet, bounds: list[tuple[int, int]], spans: list[tuple[int, int, int]]
+) -> tuple[WindowSet, list[LabelSegment]]:
+    """``ws`` with labels only on the windows wholly inside ``spans`` (recording, start, stop)."""
+    length = ws.config.length
+    keep = torch.zeros(len(ws), dtype=torch.bool)
+    segments: list[LabelSegment] = []
+    assert ws.times is not None
+    for k, a, b in spans:
+        first = bounds[k][0]
+        local = ws.starts - first
+        inside = (ws.recording == k) & (local >= a) & (local + length <= b)
+        keep |= inside
+        segments.append(
+            LabelSegment(
+                recording=ws.recording_ids[k],
+                start=a,
+                stop=b,
+                t_start=float(ws.times[first + a]),
+                t_end=float(ws.times[first + b - 1]),
+                windows=int(inside.sum()),
+            )
+        )
+    targets = torch.full_like(ws.targets, float("nan"))
+    rows = ws.starts[keep] + length - 1
+    targets[rows] = ws.targets[rows]
+    budgeted = WindowSet(
+        samples=ws.samples,
+        actions=ws.actions,
+        targets=targets,
+        starts=ws.starts,
+        recording=ws.recording,
+        recording_ids=ws.recording_ids,
+        domain=ws.domain,
+        config=ws.config,
+        times=ws.times,
+    )
+    return budgeted, segments

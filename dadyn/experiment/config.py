@@ -25,6 +25,26 @@ PAPER_REGRESSOR = Component(name="cnn", params={"dense": False})
 """The paper's supervised regressor's encoder: Conv1d, max-pooling, the flattened map."""
 
 
+class TargetLabels(BaseModel):
+    """How much of the target's labels the run may use (:func:`dadyn.data.windows.label_budget`)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    minutes: float | None = Field(
+        default=None,
+        ge=0,
+        description="labelled minutes of the target's training recordings (None: all; 0: "
+        "zero-shot); the rest of its training windows stay in the run unlabelled",
+    )
+    val_minutes: float | None = Field(
+        default=None, ge=0, description="labelled minutes of its validation recordings (None: all)"
+    )
+
+
+RowSet = Literal["paper", "few-shot", "all"]
+"""The named lists of rows: :data:`~dadyn.experiment.rows.ROW_SETS`."""
+
+
 class ExperimentConfig(BaseModel):
     """Everything that fixes a run (with the seed)."""
 
@@ -49,6 +69,11 @@ class ExperimentConfig(BaseModel):
         description="labels the heads learn: 'si' (m/s, rad/s, as the paper) or 'fin-tip': "
         "each robot's velocities over its own fin-tip speed and 2πf "
         "(dadyn.data.label_scale), rescaled for the target from its commands alone",
+    )
+    target_labels: TargetLabels = TargetLabels()
+    rows: RowSet = Field(
+        default="paper",
+        description="the table's rows: 'paper' (Table I), 'few-shot' or 'all' (both)",
     )
     seed: int = 0
 

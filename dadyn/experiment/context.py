@@ -89,6 +89,9 @@ class RowContext:
     reporter: Reporter
     label_scales: dict[Domain, np.ndarray]
     trained: TrainedAutoencoder | None = None
+    cache: dict[object, object] = field(default_factory=dict, repr=False)
+    """What rows share beyond the autoencoder, by a key of their choosing (e.g. a pre-trained
+    baseline that several fine-tunes start from)."""
     _latents: dict[tuple[Domain, str], tuple[np.ndarray, np.ndarray]] = field(
         default_factory=dict, repr=False
     )
@@ -96,6 +99,11 @@ class RowContext:
     def windows(self, domains: Sequence[Domain], split: str) -> list[WindowSet]:
         """Each named robot's windows of ``split``, in the order named."""
         return [getattr(self.data, d).splits[split] for d in domains]
+
+    def labelled(self, domain: Domain, split: str) -> int:
+        """How many of ``domain``'s ``split`` windows have a label (under the run's budget)."""
+        (ws,) = self.windows([domain], split)
+        return len(ws.labelled())
 
     def divisor(self, windows: WindowSet) -> torch.Tensor:
         """The label divisor of the robot ``windows`` come from."""

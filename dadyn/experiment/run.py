@@ -14,9 +14,10 @@ import torch
 from dadyn.data.dataset import TransferDataset, build_dataset
 from dadyn.data.windows import WindowSet
 from dadyn.evaluate import average_over_recordings, evaluate_recordings
+from dadyn.experiment.budget import apply_label_budget
 from dadyn.experiment.config import ExperimentConfig, resolve_config
 from dadyn.experiment.context import ALIGNER, AUTOENCODER, RowContext
-from dadyn.experiment.rows import PAPER_ROWS, FittedRow, RowSpec
+from dadyn.experiment.rows import ROW_SETS, FittedRow, RowSpec
 from dadyn.progress import NullReporter, Reporter
 from dadyn.train import History, encode
 
@@ -169,19 +170,25 @@ def run_experiment(
     *,
     data: TransferDataset | None = None,
     reporter: Reporter | None = None,
-    rows: Sequence[RowSpec] = PAPER_ROWS,
+    rows: Sequence[RowSpec] | None = None,
 ) -> Results:
-    """Fit each of ``rows`` (by default the paper's Table I) in turn and score it on each
-    target test recording.
+    """Fit each of ``rows`` (by default the list ``config.rows`` names: the paper's Table I)
+    in turn and score it on each target test recording.
 
     ``config`` may already be resolved (:func:`resolve_config` is idempotent); the robots are
-    resolved only by :func:`load_dataset`, and only when ``data`` is not given.
+    resolved only by :func:`load_dataset`, and only when ``data`` is not given. The target's
+    labels are cut to ``config.target_labels`` first (:func:`apply_label_budget`); a row that
+    cannot be fitted under that budget (:meth:`RowSpec.missing`, e.g. target-only with no
+    target minutes) is left out of the table, with its reason in
+    ``dataset_summary["skipped_rows"]``.
     """
+    rows = ROW_SETS[config.rows] if rows is None else rows
     _check_rows(rows)
     config = resolve_config(config)
     seed_everything(config.seed)
     if data is None:
         data = load_dataset(config)
+    data, budget = apply_label_budget(config, data)
     test = data.target.splits["test"]
     scale_src, scale_tgt = label_scales(config, data)
     ctx = RowContext(
@@ -191,12 +198,19 @@ def run_experiment(
         label_scales={"source": scale_src, "target": scale_tgt},
     )
     res = Results(config, pd.DataFrame(), pd.DataFrame(), {}, {}, {})
-    scores = [_add_row(res, spec.name, spec.fit(ctx), test, scale_tgt) for spec in rows]
+    skipped = {spec.name: why for spec in rows if (why := spec.missing(ctx)) is not None}
+    fitted = [spec for spec in rows if spec.name not in skipped]
+    if not fitted:
+        raise ValueError(
+            "no row can be fitted under the label budget: "
+            + "; ".join(f"{name}: {why}" for name, why in skipped.items())
+        )
+    scores = [_add_row(res, spec.name, spec.fit(ctx), test, scale_tgt) for spec in fitted]
     if ctx.trained is not None:
         res.histories[AUTOENCODER] = ctx.trained.history
         res.weights[AUTOENCODER] = ctx.trained.model.state_dict()
         res.weights[ALIGNER] = ctx.trained.aligner.state_dict()
-    res.per_recording = _by_row(pd.concat(scores, ignore_index=True), [r.name for r in rows])
+    res.per_recording = _by_row(pd.concat(scores, ignore_index=True), [r.name for r in fitted])
     res.table = average_over_recordings(res.per_recording)
     res.dataset_summary = {
         **_summary(data),
@@ -205,6 +219,8 @@ def run_experiment(
             "source": scale_src.tolist(),
             "target": scale_tgt.tolist(),
         },
+        "label_budget": budget,
+        "skipped_rows": skipped,
     }
     encoder = ctx.trained.model.encoder if ctx.trained is not None else None
     res.embeddings = _embeddings(encoder, data, max_windows=2000, seed=config.seed)
