@@ -245,7 +245,8 @@ class FineTune:
     early_stopping: EarlyStopping | None = None
 
 
-def _weighted_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+def weighted_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    """The MSE with each row counted ``weight`` times (weights ≡ 1: ``F.mse_loss``)."""
     per_window = ((pred - target) ** 2).mean(dim=1)
     return (per_window * weight).sum() / weight.sum()
 
@@ -314,7 +315,7 @@ def train_regressor(
                     if tune.set_weights is not None:
                         ws.append(torch.full((len(sel),), float(tune.set_weights[k])))
             pred, goal = model(torch.cat(xs)), scaler.forward(torch.cat(ys))
-            loss = _weighted_mse(pred, goal, torch.cat(ws)) if ws else F.mse_loss(pred, goal)
+            loss = weighted_mse(pred, goal, torch.cat(ws)) if ws else F.mse_loss(pred, goal)
             _check("L_mse", loss, stage, epoch, step)
             opt.zero_grad(set_to_none=True)
             loss.backward()
