@@ -111,3 +111,27 @@ def test_config_file_and_bad_keys(data_dirs, tmp_path: Path) -> None:
     res = runner.invoke(app, [*_args(data_dirs, tmp_path / "r"), "--config", str(bad)])
     assert res.exit_code == 1
     assert res.stderr.startswith(f"error: {bad}: not valid YAML:")
+
+
+@pytest.mark.slow
+def test_the_label_budget_flags_reach_the_run_folder(data_dirs, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    extra = ("--target-minutes", "0.3", "--target-val-minutes", "0.2", "--rows", "paper")
+    res = runner.invoke(app, _args(data_dirs, out, *extra), env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    budget = json.loads((out / "results.json").read_text())["dataset"]["label_budget"]
+    assert budget["train"]["requested_minutes"] == 0.3
+    assert budget["train"]["labelled_minutes"] == pytest.approx(0.3)
+    assert budget["val"]["labelled_minutes"] == pytest.approx(0.2)
+    (seg,) = budget["train"]["segments"]
+    assert seg["recording"].startswith("train-") and seg["samples"] == 900
+    assert seg["end_s"] - seg["start_s"] == pytest.approx(899 / 50)
+
+
+def test_a_budget_shorter_than_a_window_is_one_error_line(data_dirs, tmp_path: Path) -> None:
+    res = runner.invoke(app, _args(data_dirs, tmp_path / "r", "--target-minutes", "0.01"))
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "error: microcat train: a label budget of 0.01 min is 30 samples, shorter than one "
+        "window (50 samples, 1.00 s); give at least that, or 0"
+    )
