@@ -14,6 +14,7 @@ import typer
 
 from dadyn import __version__
 from dadyn.cli.compare import compare
+from dadyn.cli.curve import curve
 from dadyn.cli.errors import ErrorReportingGroup
 from dadyn.cli.imports import import_app
 from dadyn.cli.plugins import plugins_app
@@ -39,6 +40,7 @@ app.command("simulate")(simulate)
 app.command("run")(run)
 app.command("report")(report)
 app.command("compare")(compare)
+app.command("curve")(curve)
 app.add_typer(import_app, name="import")
 
 

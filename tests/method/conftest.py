@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from dadyn.data.dataset import TransferDataset, build_dataset
+from dadyn.data.io import write_recording
 from dadyn.data.recording import Recording
 from tests.method.toy import toy_robot_recordings
 
@@ -21,3 +24,17 @@ def toy_recordings() -> tuple[list[Recording], list[Recording]]:
 def toy_data(toy_recordings) -> TransferDataset:
     src, tgt = toy_recordings
     return build_dataset(src, tgt, source_name="ucat", target_name="microcat")
+
+
+@pytest.fixture(scope="session")
+def data_dirs(tmp_path_factory, toy_recordings) -> tuple[Path, Path]:
+    """The toy robots as data folders (one Parquet file per recording)."""
+    root = tmp_path_factory.mktemp("robots")
+    dirs = []
+    for name, recs in zip(("ucat", "microcat"), toy_recordings, strict=True):
+        folder = root / name
+        folder.mkdir()
+        for r in recs:
+            write_recording(r, folder / f"{r.recording_id}.parquet")
+        dirs.append(folder)
+    return dirs[0], dirs[1]

@@ -10,39 +10,14 @@ from typer.testing import CliRunner
 
 from dadyn import registry as reg
 from dadyn.cli import app
-from dadyn.data.io import write_recording
 from dadyn.experiment import MODELS
+from tests.method.toy import toy_cli_args
 
 runner = CliRunner()
 
 
-@pytest.fixture(scope="module")
-def data_dirs(tmp_path_factory, toy_recordings) -> tuple[Path, Path]:
-    root = tmp_path_factory.mktemp("robots")
-    dirs = []
-    for name, recs in zip(("ucat", "microcat"), toy_recordings, strict=True):
-        folder = root / name
-        folder.mkdir()
-        for r in recs:
-            write_recording(r, folder / f"{r.recording_id}.parquet")
-        dirs.append(folder)
-    return dirs[0], dirs[1]
-
-
 def _args(data_dirs, out: Path, *extra: str) -> list[str]:
-    return [
-        "run",
-        "--source", "ucat",
-        "--target", "microcat",
-        "--aligner", "mmd",
-        "--epochs", "1",
-        "--out", str(out),
-        "--quiet",
-        "-o", f"source.params.data_dir={data_dirs[0]}",
-        "-o", f"target.params.data_dir={data_dirs[1]}",
-        "-o", "train.batch_size=128",
-        *extra,
-    ]  # fmt: skip
+    return ["run", *toy_cli_args(data_dirs, out), "--aligner", "mmd", *extra]
 
 
 @pytest.mark.slow

@@ -62,3 +62,17 @@ def toy_robot_recordings(robot: str, *, gain: float, seed: int) -> list[Recordin
         toy_recording(robot, rid, split, gain=gain, seed=seed * 100 + k)
         for k, (rid, split) in enumerate(splits)
     ]
+
+
+def toy_cli_args(data_dirs: tuple[object, object], out: object) -> list[str]:
+    """The options of a one-epoch ``dadyn run``/``curve`` on the toy robots' data folders."""
+    return [
+        "--source", "ucat",
+        "--target", "microcat",
+        "--epochs", "1",
+        "--out", str(out),
+        "--quiet",
+        "-o", f"source.params.data_dir={data_dirs[0]}",
+        "-o", f"target.params.data_dir={data_dirs[1]}",
+        "-o", "train.batch_size=128",
+    ]  # fmt: skip

@@ -1,0 +1,71 @@
+"""``dadyn curve``: the label-efficiency curve (:mod:`dadyn.experiment.curve`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from dadyn.cli.console import console
+from dadyn.cli.errors import CliError
+from dadyn.cli.run import CacheOpt, ConfigOpt, EpochsOpt, QuietOpt, SourceOpt, TargetOpt
+
+
+def _minutes(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise CliError(f"--minutes must be comma-separated numbers, got {text!r}") from None
+    if any(v < 0 for v in values) or len(set(values)) < len(values):
+        raise CliError(f"--minutes must be distinct numbers ≥ 0, got {text!r}")
+    return values
+
+
+def curve(
+    source: SourceOpt = None,
+    target: TargetOpt = None,
+    minutes: Annotated[
+        str, typer.Option(help="Comma-separated labelled target minutes.")
+    ] = "0,0.5,1,2,5,10,20",
+    seeds: Annotated[int, typer.Option(help="Seeds per budget (0, 1, …).")] = 3,
+    rows: Annotated[str, typer.Option(help="Rows: paper, few-shot or all.")] = "all",
+    epochs: EpochsOpt = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Curve folder (default runs/curve-<robots>).")
+    ] = None,
+    config: ConfigOpt = None,
+    override: Annotated[
+        list[str] | None,
+        typer.Option("-o", "--override", help="key=value on the base config."),
+    ] = None,
+    workers: Annotated[int, typer.Option(help="Cells run at once, one torch thread each.")] = 1,
+    cache_dir: CacheOpt = None,
+    quiet: QuietOpt = False,
+) -> None:
+    """Each row's RMSE against the target's labelled minutes: curve.csv, curve.md, curve.png.
+
+    Each budget × seed is one ``dadyn run --target-minutes M --seed k``; finished cells (same
+    config) are skipped on a rerun.
+    """
+    from dadyn.cli.progress import RichReporter
+    from dadyn.config_file import experiment_config
+    from dadyn.experiment.curve import plan_curve, run_curve, write_curve
+
+    if seeds < 1:
+        raise CliError(f"--seeds must be at least 1, got {seeds}")
+    if workers < 1:
+        raise CliError(f"--workers must be at least 1, got {workers}")
+    flags = {"source.name": source, "target.name": target, "train.epochs": epochs, "rows": rows}
+    base = experiment_config(config, flags, override or [], cache_dir=cache_dir)
+    cells = plan_curve(base, _minutes(minutes), seeds)
+    folder = out or Path("runs") / f"curve-{base.source.name}-to-{base.target.name}"
+    with RichReporter(console, quiet=quiet) as reporter:
+        table, ran = run_curve(cells, folder, workers=workers, reporter=reporter)
+    files, _ = write_curve(table, folder, seeds)
+    console.print((folder / "curve.md").read_text(), soft_wrap=True)
+    console.print(
+        f"cells: {ran} run, {len(cells) - ran} skipped (finished); "
+        f"results in {folder}/ ({', '.join(f.name for f in files)})",
+        soft_wrap=True,
+    )

@@ -1,0 +1,229 @@
+"""The label-efficiency curve: every row's error against the target's labelled minutes.
+
+A curve is a grid of runs, one per budget × seed (:func:`plan_curve`), each the run of
+``dadyn run --target-minutes M --seed k``. Each cell's table is kept under
+``<out>/cells/<key>/`` with the config it ran under, and a rerun skips the cells whose config
+is unchanged (:func:`run_curve`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from dadyn.experiment.config import ExperimentConfig, TargetLabels, resolve_config
+from dadyn.experiment.rows import TARGET_ONLY
+from dadyn.experiment.run import run_experiment
+from dadyn.progress import NullReporter, Reporter
+
+METRICS: tuple[str, ...] = tuple(f"{m}_{c}" for c in ("vx", "vy", "wz") for m in ("rmse", "mae"))
+CURVE_COLUMNS: tuple[str, ...] = ("model", "minutes", "seed", *METRICS)
+"""The columns of ``curve.csv``: one row per model × minutes × seed."""
+
+BREAK_EVEN_TOLERANCE = 0.05
+"""Target-only breaks even where its mean RMSE vx is within this fraction of the best
+transfer row's."""
+
+
+@dataclass(frozen=True)
+class CurveCell:
+    """One run of the curve: a budget, a seed and the resolved config they give."""
+
+    minutes: float
+    seed: int
+    config: ExperimentConfig
+
+    @property
+    def key(self) -> str:
+        """The cell's folder name under ``<out>/cells``."""
+        return f"min{self.minutes:g}-seed{self.seed}"
+
+    def config_json(self) -> dict[str, Any]:
+        return json.loads(json.dumps(self.config.model_dump(mode="json")))
+
+
+def plan_curve(base: ExperimentConfig, minutes: Sequence[float], seeds: int) -> list[CurveCell]:
+    """The cells of ``minutes`` × seeds 0 … ``seeds`` − 1 over ``base`` (its validation
+    budget kept), every config resolved before anything trains."""
+    if seeds < 1:
+        raise ValueError(f"seeds must be at least 1, got {seeds}")
+    if not minutes:
+        raise ValueError("the curve needs at least one budget in minutes")
+    if len(set(minutes)) < len(minutes) or any(m < 0 for m in minutes):
+        raise ValueError(f"budgets must be distinct and ≥ 0 minutes, got {list(minutes)}")
+    cells = []
+    for m in sorted(minutes):
+        labels = TargetLabels(minutes=m, val_minutes=base.target_labels.val_minutes)
+        for seed in range(seeds):
+            cfg = base.model_copy(update={"target_labels": labels, "seed": seed})
+            cells.append(CurveCell(float(m), seed, resolve_config(cfg)))
+    return cells
+
+
+def _finished(folder: Path, cell: CurveCell) -> bool:
+    try:
+        config = json.loads((folder / "config.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return False
+    return config == cell.config_json() and (folder / "results.csv").is_file()
+
+
+def _run_cell(config_json: dict[str, Any], folder: str, threads: int | None) -> None:
+    """Run one cell and write its table and config into ``folder``."""
+    if threads is not None:
+        import torch
+
+        torch.set_num_threads(threads)
+    config = ExperimentConfig.model_validate(config_json)
+    res = run_experiment(config)
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    res.table.to_csv(out / "results.csv", index=False)
+    summary = {k: res.dataset_summary[k] for k in ("label_budget", "skipped_rows")}
+    (out / "budget.json").write_text(json.dumps(summary, indent=2) + "\n")
+    (out / "config.json").write_text(json.dumps(config_json, indent=2) + "\n")
+
+
+def run_curve(
+    cells: Sequence[CurveCell],
+    out: Path,
+    *,
+    workers: int = 1,
+    reporter: Reporter | None = None,
+) -> tuple[pd.DataFrame, int]:
+    """Run the cells not finished under ``out`` (in ``workers`` processes, one torch thread
+    each, when more than one), and gather every cell's table: the ``curve.csv`` frame, and how
+    many cells ran."""
+    reporter = reporter or NullReporter()
+    todo = [c for c in cells if not _finished(out / "cells" / c.key, c)]
+    reporter.start("curve", len(todo))
+    if workers > 1 and len(todo) > 1:
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            jobs = [
+                pool.submit(_run_cell, c.config_json(), str(out / "cells" / c.key), 1) for c in todo
+            ]
+            for job in jobs:
+                job.result()
+                reporter.advance("curve", {})
+    else:
+        for c in todo:
+            _run_cell(c.config_json(), str(out / "cells" / c.key), None)
+            reporter.advance("curve", {})
+    reporter.end("curve")
+    frames = []
+    for c in cells:
+        table = pd.read_csv(out / "cells" / c.key / "results.csv")
+        frames.append(table.assign(minutes=c.minutes, seed=c.seed))
+    return pd.concat(frames, ignore_index=True)[list(CURVE_COLUMNS)], len(todo)
+
+
+def curve_summary(curve: pd.DataFrame) -> pd.DataFrame:
+    """Mean and std over seeds of each metric, per model × minutes (models in first-seen
+    order, budgets ascending)."""
+    order = list(dict.fromkeys(curve["model"]))
+    grouped = curve.groupby(["model", "minutes"], sort=False)[list(METRICS)]
+    stats = grouped.agg(["mean", "std"])
+    stats.columns = [f"{m}_{s}" for m, s in stats.columns]
+    stats = stats.reset_index()
+    stats["model"] = pd.Categorical(stats["model"], categories=order)
+    stats = stats.sort_values(["model", "minutes"], kind="stable")
+    stats["model"] = stats["model"].astype(str)
+    return stats.reset_index(drop=True)
+
+
+def break_even(
+    summary: pd.DataFrame, tolerance: float = BREAK_EVEN_TOLERANCE
+) -> dict[str, Any] | None:
+    """The fewest minutes at which target-only's mean RMSE vx is within ``tolerance`` of the
+    best other row's at the same budget (None when it never is)."""
+    for m in sorted(summary["minutes"].unique()):
+        at = summary[summary["minutes"] == m]
+        own = at[at["model"] == TARGET_ONLY]["rmse_vx_mean"]
+        rest = at[at["model"] != TARGET_ONLY]
+        if own.empty or rest.empty:
+            continue
+        best = rest.loc[rest["rmse_vx_mean"].idxmin()]
+        if float(own.iloc[0]) <= (1 + tolerance) * float(best["rmse_vx_mean"]):
+            return {
+                "minutes": float(m),
+                "target_only": float(own.iloc[0]),
+                "best_model": str(best["model"]),
+                "best": float(best["rmse_vx_mean"]),
+            }
+    return None
+
+
+def _cell_text(mean: float, std: float) -> str:
+    return f"{mean:.4f}" if math.isnan(std) else f"{mean:.4f} ± {std:.4f}"
+
+
+def curve_markdown(summary: pd.DataFrame, even: dict[str, Any] | None, seeds: int) -> str:
+    """``curve.md``: RMSE mean ± std over seeds per model × minutes, and the break-even."""
+    lines = [
+        f"# Label-efficiency curve: RMSE on the target's test recordings, mean ± std over "
+        f"{seeds} seed(s)",
+        "",
+        "| model | minutes | RMSE vx | RMSE vy | RMSE wz |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for _, r in summary.iterrows():
+        cells = [_cell_text(r[f"rmse_{c}_mean"], r[f"rmse_{c}_std"]) for c in ("vx", "vy", "wz")]
+        lines.append(f"| {r['model']} | {r['minutes']:g} | " + " | ".join(cells) + " |")
+    lines.append("")
+    if even is None:
+        lines.append(
+            f"Break-even: target-only never comes within {BREAK_EVEN_TOLERANCE:.0%} of the "
+            "best transfer row's RMSE vx on these budgets."
+        )
+    else:
+        lines.append(
+            f"Break-even: at {even['minutes']:g} min target-only's RMSE vx "
+            f"({even['target_only']:.4f}) is within {BREAK_EVEN_TOLERANCE:.0%} of the best "
+            f"transfer row's ({even['best_model']}: {even['best']:.4f})."
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot_curve(summary: pd.DataFrame, out: Path) -> list[Path]:
+    """``curve.png`` and ``curve.svg``: RMSE vx against labelled minutes (symmetric log x, so
+    that 0 min shows), one line per model, a band for ± std."""
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for model, g in summary.groupby("model", sort=False):
+        x, y = g["minutes"].to_numpy(), g["rmse_vx_mean"].to_numpy()
+        std = g["rmse_vx_std"].fillna(0).to_numpy()
+        (line,) = ax.plot(x, y, marker="o", label=str(model))
+        ax.fill_between(x, y - std, y + std, color=line.get_color(), alpha=0.15)
+    positive = summary["minutes"][summary["minutes"] > 0]
+    ax.set_xscale("symlog", linthresh=float(positive.min()) if len(positive) else 1.0)
+    ax.set_xlabel("labelled target minutes")
+    ax.set_ylabel("RMSE vx [m/s]")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    files = [out / "curve.png", out / "curve.svg"]
+    for f in files:
+        fig.savefig(f, dpi=150)
+    plt.close(fig)
+    return files
+
+
+def write_curve(curve: pd.DataFrame, out: Path, seeds: int) -> tuple[list[Path], Any]:
+    """Write ``curve.csv``, ``curve.md`` and the plots into ``out``; the files and the
+    break-even."""
+    out.mkdir(parents=True, exist_ok=True)
+    summary = curve_summary(curve)
+    even = break_even(summary)
+    curve.to_csv(out / "curve.csv", index=False)
+    (out / "curve.md").write_text(curve_markdown(summary, even, seeds))
+    return [out / "curve.csv", out / "curve.md", *plot_curve(summary, out)], even
