@@ -136,3 +136,18 @@ def test_fine_tunes_report_their_best_validation_epoch(few_shot) -> None:
         scores = few_shot.histories[name].losses["val_mse"]
         best = min(range(len(scores)), key=scores.__getitem__) + 1
         assert few_shot.diagnostics[name] == {"epoch": float(best)}
+
+
+@pytest.mark.slow
+def test_the_run_folder_records_the_budget_and_the_rows(few_shot, tmp_path) -> None:
+    import json
+
+    from dadyn.report.run_folder import write_run
+
+    write_run(few_shot, tmp_path / "run")
+    payload = json.loads((tmp_path / "run" / "results.json").read_text())
+    assert [m["model"] for m in payload["models"]] == list(few_shot.table["model"])
+    budget = payload["dataset"]["label_budget"]
+    assert budget == few_shot.dataset_summary["label_budget"]
+    assert sum(s["samples"] for s in budget["train"]["segments"]) == 900
+    assert sum(s["samples"] for s in budget["val"]["segments"]) == 600
