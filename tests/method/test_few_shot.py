@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 import torch
 from torch.nn import functional as F
@@ -23,6 +25,7 @@ from dadyn.experiment import (
 )
 from dadyn.models.baseline import Regressor
 from dadyn.registry import registry
+from dadyn.report.run_folder import write_run
 from dadyn.train import (
     EarlyStopping,
     FineTune,
@@ -140,10 +143,6 @@ def test_fine_tunes_report_their_best_validation_epoch(few_shot) -> None:
 
 @pytest.mark.slow
 def test_the_run_folder_records_the_budget_and_the_rows(few_shot, tmp_path) -> None:
-    import json
-
-    from dadyn.report.run_folder import write_run
-
     write_run(few_shot, tmp_path / "run")
     payload = json.loads((tmp_path / "run" / "results.json").read_text())
     assert [m["model"] for m in payload["models"]] == list(few_shot.table["model"])
