@@ -127,9 +127,10 @@ def run_curve(
 
 
 def curve_summary(curve: pd.DataFrame) -> pd.DataFrame:
-    """Mean and std over seeds of each metric, per model × minutes (models in first-seen
-    order, budgets ascending)."""
-    order = list(dict.fromkeys(curve["model"]))
+    """Mean and std over seeds of each metric, per model × minutes (models in the order of
+    the budget with the most rows, then any others; budgets ascending)."""
+    widest = curve.groupby("minutes")["model"].nunique().idxmax()
+    order = list(dict.fromkeys([*curve[curve["minutes"] == widest]["model"], *curve["model"]]))
     grouped = curve.groupby(["model", "minutes"], sort=False)[list(METRICS)]
     stats = grouped.agg(["mean", "std"])
     stats.columns = [f"{m}_{s}" for m, s in stats.columns]
@@ -187,8 +188,8 @@ def curve_markdown(summary: pd.DataFrame, even: dict[str, Any] | None, seeds: in
     else:
         lines.append(
             f"Break-even: at {even['minutes']:g} min target-only's RMSE vx "
-            f"({even['target_only']:.4f}) is within {BREAK_EVEN_TOLERANCE:.0%} of the best "
-            f"transfer row's ({even['best_model']}: {even['best']:.4f})."
+            f"({even['target_only']:.4f}) is within {BREAK_EVEN_TOLERANCE:.0%} of, or below, "
+            f"the best transfer row's ({even['best_model']}: {even['best']:.4f})."
         )
     return "\n".join(lines) + "\n"
 

@@ -85,6 +85,7 @@ def test_dadyn_curve_writes_the_grid_and_skips_finished_cells(data_dirs, tmp_pat
     for f in ("curve.md", "curve.png", "curve.svg"):
         assert (out / f).is_file()
     assert "Break-even" in (out / "curve.md").read_text()
+    assert curve_summary(curve)["model"].iloc[0] == TARGET_ONLY
     again = runner.invoke(app, args, env={"COLUMNS": "200"})
     assert again.exit_code == 0, again.output
     assert "cells: 0 run, 4 skipped" in again.stdout
