@@ -15,6 +15,7 @@ import typer
 
 from dadyn import __version__
 from dadyn.cli.compare import compare
+from dadyn.cli.curve import curve
 from dadyn.cli.errors import ErrorReportingGroup
 from dadyn.cli.estimate import estimate
 from dadyn.cli.export import export
@@ -42,6 +43,7 @@ app.command("simulate")(simulate)
 app.command("run")(run)
 app.command("report")(report)
 app.command("compare")(compare)
+app.command("curve")(curve)
 app.add_typer(import_app, name="import")
 app.command("export")(export)
 app.command("estimate")(estimate)

@@ -10,39 +10,14 @@ from typer.testing import CliRunner
 
 from dadyn import registry as reg
 from dadyn.cli import app
-from dadyn.data.io import write_recording
 from dadyn.experiment import MODELS
+from tests.method.toy import toy_cli_args
 
 runner = CliRunner()
 
 
-@pytest.fixture(scope="module")
-def data_dirs(tmp_path_factory, toy_recordings) -> tuple[Path, Path]:
-    root = tmp_path_factory.mktemp("robots")
-    dirs = []
-    for name, recs in zip(("ucat", "microcat"), toy_recordings, strict=True):
-        folder = root / name
-        folder.mkdir()
-        for r in recs:
-            write_recording(r, folder / f"{r.recording_id}.parquet")
-        dirs.append(folder)
-    return dirs[0], dirs[1]
-
-
 def _args(data_dirs, out: Path, *extra: str) -> list[str]:
-    return [
-        "run",
-        "--source", "ucat",
-        "--target", "microcat",
-        "--aligner", "mmd",
-        "--epochs", "1",
-        "--out", str(out),
-        "--quiet",
-        "-o", f"source.params.data_dir={data_dirs[0]}",
-        "-o", f"target.params.data_dir={data_dirs[1]}",
-        "-o", "train.batch_size=128",
-        *extra,
-    ]  # fmt: skip
+    return ["run", *toy_cli_args(data_dirs, out), "--aligner", "mmd", *extra]
 
 
 @pytest.mark.slow
@@ -111,3 +86,27 @@ def test_config_file_and_bad_keys(data_dirs, tmp_path: Path) -> None:
     res = runner.invoke(app, [*_args(data_dirs, tmp_path / "r"), "--config", str(bad)])
     assert res.exit_code == 1
     assert res.stderr.startswith(f"error: {bad}: not valid YAML:")
+
+
+@pytest.mark.slow
+def test_the_label_budget_flags_reach_the_run_folder(data_dirs, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    extra = ("--target-minutes", "0.3", "--target-val-minutes", "0.2", "--rows", "paper")
+    res = runner.invoke(app, _args(data_dirs, out, *extra), env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    budget = json.loads((out / "results.json").read_text())["dataset"]["label_budget"]
+    assert budget["train"]["requested_minutes"] == 0.3
+    assert budget["train"]["labelled_minutes"] == pytest.approx(0.3)
+    assert budget["val"]["labelled_minutes"] == pytest.approx(0.2)
+    (seg,) = budget["train"]["segments"]
+    assert seg["recording"].startswith("train-") and seg["samples"] == 900
+    assert seg["end_s"] - seg["start_s"] == pytest.approx(899 / 50)
+
+
+def test_a_budget_shorter_than_a_window_is_one_error_line(data_dirs, tmp_path: Path) -> None:
+    res = runner.invoke(app, _args(data_dirs, tmp_path / "r", "--target-minutes", "0.01"))
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "error: microcat train: a label budget of 0.01 min is 30 samples, shorter than one "
+        "window (50 samples, 1.00 s); give at least that, or 0"
+    )
