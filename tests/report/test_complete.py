@@ -16,6 +16,9 @@ from dadyn.data.dataset import TransferDataset
 from dadyn.experiment import Results
 from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES, is_complete, write_run
 
+pytestmark = pytest.mark.slow
+"""Every test here writes a run trained by the session fixtures (or the CLI around it)."""
+
 runner = CliRunner()
 
 
