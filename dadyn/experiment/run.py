@@ -18,6 +18,7 @@ from dadyn.experiment.budget import apply_label_budget
 from dadyn.experiment.config import ExperimentConfig, resolve_config
 from dadyn.experiment.context import ALIGNER, AUTOENCODER, RowContext
 from dadyn.experiment.rows import ROW_SETS, FittedRow, RowSpec
+from dadyn.experiment.selection_inputs import selection_inputs
 from dadyn.progress import NullReporter, Reporter
 from dadyn.train import History, encode
 
@@ -50,6 +51,10 @@ class Results:
     latents (``latents_source``, ``latents_target``, when the run trained the autoencoder),
     labels (``labels_*``), and the time stamps and labels of the target predictions
     (``time/<recording>``, ``labels/<recording>``), for plots made without retraining."""
+    selection_inputs: dict[str, np.ndarray] = field(default_factory=dict)
+    """What label-free model selection reads (:func:`~dadyn.experiment.selection_inputs.
+    selection_inputs`): each row's predictions on source validation and target training
+    windows, with their inputs, latents and source labels; no score of the table uses it."""
 
 
 def _summary(data: TransferDataset) -> dict[str, Any]:
@@ -205,7 +210,11 @@ def run_experiment(
             "no row can be fitted under the label budget: "
             + "; ".join(f"{name}: {why}" for name, why in skipped.items())
         )
-    scores = [_add_row(res, spec.name, spec.fit(ctx), test, scale_tgt) for spec in fitted]
+    fits: dict[str, FittedRow] = {}
+    scores = []
+    for spec in fitted:
+        fits[spec.name] = spec.fit(ctx)
+        scores.append(_add_row(res, spec.name, fits[spec.name], test, scale_tgt))
     if ctx.trained is not None:
         res.histories[AUTOENCODER] = ctx.trained.history
         res.weights[AUTOENCODER] = ctx.trained.model.state_dict()
@@ -224,4 +233,5 @@ def run_experiment(
     }
     encoder = ctx.trained.model.encoder if ctx.trained is not None else None
     res.embeddings = _embeddings(encoder, data, max_windows=2000, seed=config.seed)
+    res.selection_inputs = selection_inputs(ctx, fits, {"source": scale_src, "target": scale_tgt})
     return res
