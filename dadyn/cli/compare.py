@@ -16,8 +16,7 @@ from dadyn.cli.run import CacheOpt, EpochsOpt, QuietOpt, SourceOpt, TargetOpt
 
 if TYPE_CHECKING:
     from dadyn.compare import CompareResult
-
-DEFAULT_ALIGNERS = "mmd,kl,dann,coral,none"
+    from dadyn.compare.presets import Axes
 
 
 def _names(text: str, flag: str) -> tuple[str, ...]:
@@ -83,15 +82,35 @@ def _cell(mean: float, std: float) -> str:
     return f"{mean:.4f}" if math.isnan(std) else f"{mean:.4f} ± {std:.4f}"
 
 
+def _grid_axes(items: list[str]) -> list[tuple[str, tuple[str, ...]]]:
+    """``--grid KEY=V1,V2,...`` flags as (key, value texts); the values are parsed and
+    validated with the config (:func:`dadyn.compare.plan.grid_points`)."""
+    axes = []
+    for item in items:
+        key, sep, values = item.partition("=")
+        if not sep or not key.strip():
+            raise CliError(f"--grid {item}: give KEY=V1,V2,... (--grid train.lambda_align=0,0.5)")
+        axes.append((key.strip(), tuple(v.strip() for v in values.split(",")) if values else ()))
+    return axes
+
+
 def _axes(
-    aligners: str, encoders: str, seeds: str, ablations: str | None
-) -> tuple[tuple[str, ...], tuple[str, ...], int, tuple[str, ...]]:
-    """The grid's aligner names, encoder names, seed count and ablations, from the flags."""
-    return (
-        _names(aligners, "--aligners"),
-        _names(encoders, "--encoders"),
-        _seeds(seeds),
-        _names(ablations, "--ablations") if ablations else (),
+    preset: str | None,
+    aligners: str | None,
+    encoders: str | None,
+    ablations: str | None,
+    grid: list[str],
+) -> Axes:
+    """The grid's aligners, encoders, swept keys and ablations: the preset's, each flag given
+    laid over it."""
+    from dadyn.compare.presets import resolve_axes
+
+    return resolve_axes(
+        preset,
+        aligners=None if aligners is None else _names(aligners, "--aligners"),
+        encoders=None if encoders is None else _names(encoders, "--encoders"),
+        grid=_grid_axes(grid),
+        ablations=None if ablations is None else _names(ablations, "--ablations"),
     )
 
 
@@ -114,12 +133,14 @@ def _rmse_table(result: CompareResult) -> Table:
 
 def _divergence_table(result: CompareResult) -> Table:
     div = Table(title="each aligner's divergence on the test latents: none → aligned")
-    for col in ("aligner", "encoder", "measure", "none", "aligned", "reduced"):
+    for col in ("aligner", "encoder", "variant", "measure", "none", "aligned", "reduced"):
         div.add_column(col)
-    for (a, e, m), g in result.divergence.groupby(["aligner", "encoder", "measure"], sort=False):
+    groups = result.divergence.groupby(["aligner", "encoder", "variant", "measure"], sort=False)
+    for (a, e, v, m), g in groups:
         div.add_row(
             a,
             e,
+            v,
             m,
             f"{g['none'].mean():.4g}",
             f"{g['aligned'].mean():.4g}",
@@ -159,6 +180,29 @@ def _paired_table(result: CompareResult) -> Table:
     return table
 
 
+def _selection_table(result: CompareResult) -> Table:
+    """Each label-free score's Spearman ρ against the true zero-shot RMSE vx, and its pick."""
+    ranks = result.selection_ranks
+    table = Table(
+        title="label-free selection of the zero-shot model: Spearman ρ against the target "
+        "RMSE vx (over cells / over combinations), the cell each score picks"
+    )
+    for col in ("score", "ρ cells", "ρ combinations", "picks", "its RMSE vx", "best RMSE vx"):
+        table.add_column(col, justify="left" if col in ("score", "picks") else "right")
+    cells = ranks[ranks["over"] == "cells"].set_index("score")
+    combos = ranks[ranks["over"] == "combinations"].set_index("score")
+    for score, r in cells.iterrows():
+        table.add_row(
+            str(score),
+            f"{r['spearman_rho']:.3f}",
+            f"{combos.loc[score, 'spearman_rho']:.3f}",
+            str(r["picked"]),
+            f"{r['picked_error']:.4f}",
+            f"{r['best_error']:.4f}",
+        )
+    return table
+
+
 def _print_result(result: CompareResult, folder: Path) -> None:
     from dadyn.compare import ZERO_SHOT, best_line
 
@@ -167,6 +211,8 @@ def _print_result(result: CompareResult, folder: Path) -> None:
         console.print(_paired_table(result))
     if not result.divergence.empty:
         console.print(_divergence_table(result))
+    if not result.selection_ranks.empty:
+        console.print(_selection_table(result))
     console.print(best_line(result.best), soft_wrap=True)
     console.print(
         f"cells: {result.count('ran')} run, {result.count('rerun')} rerun (config changed or "
@@ -183,18 +229,41 @@ def compare(
     source: SourceOpt = None,
     target: TargetOpt = None,
     aligners: Annotated[
-        str, typer.Option(help="Comma-separated aligner plugins.")
-    ] = DEFAULT_ALIGNERS,
-    encoders: Annotated[str, typer.Option(help="Comma-separated encoder plugins.")] = "cnn",
+        str | None,
+        typer.Option(help="Comma-separated aligner plugins (default: the preset's)."),
+    ] = None,
+    encoders: Annotated[
+        str | None, typer.Option(help="Comma-separated encoder plugins (default: the preset's).")
+    ] = None,
     seeds: Annotated[str, typer.Option(help="Seeds per combination (0, 1, …).")] = "3",
     epochs: EpochsOpt = None,
     ablations: Annotated[
         str | None,
         typer.Option(
             help="Comma-separated: dyn (λ_dyn = 0), align (λ_align = 0); for the first "
-            "aligner and encoder."
+            "aligner and encoder (default: the preset's)."
         ),
     ] = None,
+    grid: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--grid",
+            help="KEY=V1,V2,...: sweep an experiment config key (train.lambda_align, "
+            "aligner.params.sigma, window.length, ...), crossed with aligners, encoders and "
+            "seeds; repeatable (the keys' product). Replaces the preset's values of KEY.",
+        ),
+    ] = None,
+    preset: Annotated[
+        str | None,
+        typer.Option(
+            help="A named comparison: aligners (every built-in aligner; the default), "
+            "ablations (the paper's: MMD without λ_dyn, without λ_align), lambda-sweep "
+            "(every aligner × λ_align 0, 0.1, 0.5, 2)."
+        ),
+    ] = None,
+    max_cells: Annotated[
+        int, typer.Option(help="Refuse a grid of more cells than this, before any runs.")
+    ] = 500,
     out: Annotated[
         Path | None, typer.Option(help="Comparison folder (default runs/compare-<robots>).")
     ] = None,
@@ -223,8 +292,9 @@ def compare(
     cache_dir: CacheOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
-    """Compare aligners × encoders over seeds: a table, a plot, paired differences from a
-    reference aligner and each aligner's divergence.
+    """Compare aligners × encoders × swept config keys over seeds: a table, a plot, paired
+    differences from a reference aligner, each aligner's divergence, each swept key's
+    sensitivity, and label-free model-selection scores ranked against the true target error.
 
     Finished cells (same resolved config) are skipped on a rerun; changed ones are rerun.
     """
@@ -232,22 +302,25 @@ def compare(
     from dadyn.compare import CompareGrid, plan, run_compare
     from dadyn.config_file import experiment_config_data
 
-    aligner_names, encoder_names, n_seeds, ablation_names = _axes(
-        aligners, encoders, seeds, ablations
-    )
+    axes = _axes(preset, aligners, encoders, ablations, list(grid or []))
+    n_seeds = _seeds(seeds)
+    if max_cells < 1:
+        raise CliError(f"--max-cells must be at least 1, got {max_cells}")
     if workers is not None and workers < 1:
         raise CliError(f"--workers must be at least 1, got {workers}")
     base_items, aligner_items, encoder_items = _split_overrides(list(override or []))
     flags = {"source.name": source, "target.name": target, "train.epochs": epochs}
     grid = CompareGrid(
         base=experiment_config_data(config, flags, base_items, cache_dir=cache_dir),
-        aligners=aligner_names,
-        encoders=encoder_names,
+        aligners=axes.aligners,
+        encoders=axes.encoders,
         seeds=n_seeds,
-        ablations=ablation_names,
+        ablations=axes.ablations,
         aligner_params=_params(aligner_items),
         encoder_params=_params(encoder_items),
         reference=reference,
+        grid=axes.grid,
+        max_cells=max_cells,
     )
     cells = plan(grid)
     first = cells[0].config

@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from dadyn.compare.plan import FULL, Cell, cell_dir
+from dadyn.compare.plan import FULL, Cell, cell_dir, is_ablation
 from dadyn.evaluate import METRIC_COLUMNS
 from dadyn.experiment import MODELS, ZERO_SHOT
 from dadyn.progress import NullReporter, Reporter
@@ -59,7 +59,16 @@ KEYS = ["aligner", "encoder", "variant"]
 MAX_LATENTS = 1000
 """Test latents per robot in a divergence measurement (a seeded subsample when more)."""
 
-DIVERGENCE_COLUMNS = ["aligner", "encoder", "seed", "measure", "none", "aligned", "reduced"]
+DIVERGENCE_COLUMNS = [
+    "aligner",
+    "encoder",
+    "variant",
+    "seed",
+    "measure",
+    "none",
+    "aligned",
+    "reduced",
+]
 PAIR_KEYS = ["seed", "model", "recording"]
 """What a cell and its reference cell are paired on (with the encoder and variant)."""
 STAT_COLUMNS = ["n_pairs", "mean_diff", "ci95_low", "ci95_high", "p_value", "significant"]
@@ -231,7 +240,7 @@ def _criterion_stats(paired: pd.DataFrame | None) -> pd.DataFrame:
         return pd.DataFrame(columns=PAIRED_COLUMNS)
     mask = (
         (paired["model"] == ZERO_SHOT)
-        & (paired["variant"] == FULL)
+        & ~paired["variant"].map(is_ablation).astype(bool)
         & (paired["metric"] == CRITERION_METRIC)
     )
     return paired[mask]
@@ -240,26 +249,28 @@ def _criterion_stats(paired: pd.DataFrame | None) -> pd.DataFrame:
 def best_combination(
     table: pd.DataFrame, paired: pd.DataFrame | None = None, reference: str | None = None
 ) -> dict[str, Any] | None:
-    """The full combination with the lowest mean zero-shot RMSE vx (:data:`CRITERION`) among
-    those significantly below the reference's (``significant``: True); when none is, the
-    lowest of all (``significant``: False; None without a reference). The first in grid order
-    on a tie; None when no full cell finished. ``paired`` is :func:`paired_differences`."""
-    rows = table[(table["model"] == ZERO_SHOT) & (table["variant"] == FULL)]
+    """The non-ablated combination (full, or at a grid point) with the lowest mean zero-shot
+    RMSE vx (:data:`CRITERION`) among those significantly below the reference's at the same
+    encoder and grid point (``significant``: True); when none is, the lowest of all
+    (``significant``: False; None without a reference). The first in grid order on a tie;
+    None when no such cell finished. ``paired`` is :func:`paired_differences`."""
+    rows = table[(table["model"] == ZERO_SHOT) & ~table["variant"].map(is_ablation).astype(bool)]
     if rows.empty:
         return None
-    crit = _criterion_stats(paired).set_index(["aligner", "encoder"])
+    crit = _criterion_stats(paired).set_index(KEYS)
     better = crit[crit["significant"].astype(bool) & (crit["mean_diff"] < 0)].index
-    combos = list(zip(rows["aligner"], rows["encoder"], strict=True))
+    combos = list(map(tuple, rows[KEYS].to_numpy()))
     pick = rows[[combo in better for combo in combos]]
     significant: bool | None = None if reference is None else not pick.empty
     ranked = rows if pick.empty else pick
     row = ranked.loc[ranked["rmse_vx_mean"].idxmin()]
     std = float(row["rmse_vx_std"])
-    key = (str(row["aligner"]), str(row["encoder"]))
+    key = (str(row["aligner"]), str(row["encoder"]), str(row["variant"]))
     stat = crit.loc[key] if key in crit.index else None
     return {
         "aligner": key[0],
         "encoder": key[1],
+        "variant": key[2],
         "rmse_vx_mean": float(row["rmse_vx_mean"]),
         "rmse_vx_std": None if math.isnan(std) else std,
         "n_seeds": int(row["n_seeds"]),
@@ -273,6 +284,11 @@ def best_combination(
         else [_nullable(stat["ci95_low"]), _nullable(stat["ci95_high"])],
         "p_value": None if stat is None else _nullable(stat["p_value"]),
     }
+
+
+def _at(best: dict[str, Any]) -> str:
+    variant = best.get("variant", FULL)
+    return "" if variant in (None, FULL) else f" at {variant}"
 
 
 def best_line(best: dict[str, Any] | None) -> str:
@@ -291,7 +307,7 @@ def best_line(best: dict[str, Any] | None) -> str:
     line = (
         f"best on the zero-shot row ({ZERO_SHOT}, lowest mean RMSE vx over "
         f"{best['n_seeds']} seed(s), ablations excluded): aligner {best['aligner']}, "
-        f"encoder {best['encoder']}, RMSE vx {best['rmse_vx_mean']:.4f}{spread} m/s"
+        f"encoder {best['encoder']}{_at(best)}, RMSE vx {best['rmse_vx_mean']:.4f}{spread} m/s"
     )
     if reference is None:
         return line + "; not tested for significance (no reference aligner in the grid)"
@@ -330,13 +346,14 @@ def aligner_measure(
 
 
 def _divergence_pairs(cells: Sequence[Cell]) -> list[tuple[Cell, Cell]]:
-    """(aligned cell, its ``none`` cell) for every full cell of an aligner that aligns."""
-    index = {(c.aligner, c.encoder, c.seed): c for c in cells if c.variant == FULL}
+    """(aligned cell, its ``none`` cell of the same encoder, variant and seed) for every
+    non-ablated cell of an aligner that aligns."""
+    index = {(c.aligner, c.encoder, c.variant, c.seed): c for c in cells if not c.ablated}
     pairs = []
     for c in cells:
-        ref = index.get(("none", c.encoder, c.seed))
+        ref = index.get(("none", c.encoder, c.variant, c.seed))
         aligns = registry("aligners").load(c.aligner).aligns  # type: ignore[attr-defined]
-        if c.variant == FULL and ref is not None and c is not ref and aligns:
+        if not c.ablated and ref is not None and c is not ref and aligns:
             pairs.append((c, ref))
     return pairs
 
@@ -344,8 +361,9 @@ def _divergence_pairs(cells: Sequence[Cell]) -> list[tuple[Cell, Cell]]:
 def divergence_table(
     out: Path, cells: Sequence[Cell], *, reporter: Reporter | None = None
 ) -> pd.DataFrame:
-    """For every full cell of an aligner that aligns, its own divergence on the test latents
-    of the ``none`` cell (same encoder and seed) and on its own; empty without ``none``."""
+    """For every non-ablated cell of an aligner that aligns, its own divergence on the test
+    latents of the ``none`` cell (same encoder, variant and seed) and on its own; empty without
+    ``none``."""
     reporter = reporter or NullReporter()
     pairs = _divergence_pairs(cells)
     reporter.start("divergence", len(pairs))
@@ -359,6 +377,7 @@ def divergence_table(
             {
                 "aligner": cell.aligner,
                 "encoder": cell.encoder,
+                "variant": cell.variant,
                 "seed": cell.seed,
                 "measure": measure_name,
                 "none": before,

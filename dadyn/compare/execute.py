@@ -13,7 +13,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -28,11 +28,18 @@ from dadyn.compare.analyse import (
     summary_table,
 )
 from dadyn.compare.plan import Cell, CompareError, cell_dir, reference_aligner
+from dadyn.compare.selection import (
+    SELECTION_FILE,
+    selection_ranks,
+    selection_table,
+    write_selection_inputs,
+)
+from dadyn.compare.sensitivity import sensitivity_table
 from dadyn.data.dataset import TransferDataset
 from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
 from dadyn.progress import NullReporter, Reporter
 from dadyn.report import compare as report
-from dadyn.report.run_folder import RESULT_FILES, is_complete, write_run
+from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES, is_complete, write_run
 
 CellStatus = Literal["skipped", "ran", "rerun", "failed"]
 
@@ -50,6 +57,13 @@ class CompareResult:
     best: dict[str, Any] | None
     files: list[Path]
     paired: pd.DataFrame
+    sensitivity: pd.DataFrame = field(default_factory=pd.DataFrame)
+    """Each swept key's errors per value (:func:`~dadyn.compare.sensitivity.sensitivity_table`)."""
+    selection: pd.DataFrame = field(default_factory=pd.DataFrame)
+    """Every cell's label-free scores and true error (:func:`~dadyn.compare.selection.
+    selection_table`)."""
+    selection_ranks: pd.DataFrame = field(default_factory=pd.DataFrame)
+    """Each score's Spearman ρ and pick (:func:`~dadyn.compare.selection.selection_ranks`)."""
 
     def count(self, status: CellStatus) -> int:
         """How many cells ended with ``status``."""
@@ -57,10 +71,11 @@ class CompareResult:
 
 
 def is_finished(out: Path, cell: Cell) -> bool:
-    """Whether the cell's run folder holds a complete run (every result file, and the
-    completion marker written after them), written under its config."""
+    """Whether the cell's run folder holds a complete run (every result file, the selection
+    inputs, and the completion marker written after them), written under its config."""
     folder = cell_dir(out, cell)
-    if not is_complete(folder) or not all((folder / f).is_file() for f in RESULT_FILES):
+    files = (*RESULT_FILES, SELECTION_FILE)
+    if not is_complete(folder) or not all((folder / f).is_file() for f in files):
         return False
     try:
         manifest = json.loads((folder / "manifest.json").read_text())
@@ -92,6 +107,8 @@ def _run_cell(
     started = time.perf_counter()
     results = run_experiment(config, data=datasets[key])
     wall = time.perf_counter() - started
+    (Path(folder) / COMPLETE_FILE).unlink(missing_ok=True)
+    write_selection_inputs(results.selection_inputs, Path(folder))
     write_run(results, Path(folder), force=True, wall_time=wall)
     return wall
 
@@ -228,5 +245,22 @@ def run_compare(
     paired = paired_table(out, finished, ref)
     best = best_combination(table, paired, ref)
     divergence = divergence_table(out, finished, reporter=reporter)
-    files = report.write_outputs(out, cells, status, table, best, divergence, paired)
-    return CompareResult(out, list(cells), status, errors, table, divergence, best, files, paired)
+    sensitivity = sensitivity_table(out, finished)
+    selection = selection_table(out, finished, reporter=reporter)
+    ranks = selection_ranks(selection)
+    files = report.write_outputs(out, cells, status, table, best, divergence, paired, sensitivity)
+    files += report.write_selection(out, selection, ranks)
+    return CompareResult(
+        out,
+        list(cells),
+        status,
+        errors,
+        table,
+        divergence,
+        best,
+        files,
+        paired,
+        sensitivity,
+        selection,
+        ranks,
+    )

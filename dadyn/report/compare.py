@@ -7,6 +7,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -32,6 +33,8 @@ from dadyn.report.tables import HEADERS
 if TYPE_CHECKING:
     from dadyn.compare.execute import CellStatus
 
+_UNSAFE_NAME = re.compile(r"[^A-Za-z0-9._=+-]")
+
 
 def _fmt(mean: float, std: float, digits: int = 4) -> str:
     if math.isnan(std):
@@ -47,12 +50,13 @@ def _divergence_lines(divergence: pd.DataFrame) -> list[str]:
         "Each aligner's own measure on the `none` cell's latents and on its own "
         "(mean ± std over seeds; lower is more aligned).",
         "",
-        "| aligner | encoder | measure | none | aligned | reduced in |",
-        "|---|---|---|---:|---:|---:|",
+        "| aligner | encoder | variant | measure | none | aligned | reduced in |",
+        "|---|---|---|---|---:|---:|---:|",
     ]
-    for (a, e, m), g in divergence.groupby(["aligner", "encoder", "measure"], sort=False):
+    groups = divergence.groupby(["aligner", "encoder", "variant", "measure"], sort=False)
+    for (a, e, v, m), g in groups:
         lines.append(
-            f"| {a} | {e} | {m} | {_fmt(g['none'].mean(), g['none'].std())} | "
+            f"| {a} | {e} | {v} | {m} | {_fmt(g['none'].mean(), g['none'].std())} | "
             f"{_fmt(g['aligned'].mean(), g['aligned'].std())} | "
             f"{int(g['reduced'].sum())} of {len(g)} seeds |"
         )
@@ -116,9 +120,11 @@ def markdown_report(
     divergence: pd.DataFrame,
     n_seeds: int,
     paired: pd.DataFrame | None = None,
+    sensitivity: pd.DataFrame | None = None,
 ) -> str:
     """``compare.md``: the table as mean ± std, the best combination, the paired differences
-    from the reference (``best["reference"]``), the divergences."""
+    from the reference (``best["reference"]``), the divergences, and each swept key's
+    sensitivity table when the grid sweeps any."""
     head = (
         "| aligner | encoder | variant | model | "
         + " | ".join(HEADERS[c] for c in METRIC_COLUMNS)
@@ -150,6 +156,9 @@ def markdown_report(
     )
     lines += ["", "## Divergence between the robots' test latents", ""]
     lines += _divergence_lines(divergence)
+    if sensitivity is not None and not sensitivity.empty:
+        lines += ["", "## Sensitivity to the swept keys", ""]
+        lines += sensitivity_lines(sensitivity)
     return "\n".join(lines) + "\n"
 
 
@@ -268,15 +277,16 @@ def write_outputs(
     best: dict[str, Any] | None,
     divergence: pd.DataFrame,
     paired: pd.DataFrame | None = None,
+    sensitivity: pd.DataFrame | None = None,
 ) -> list[Path]:
     """Write compare.{csv,md,json}, compare.{png,svg}, paired.csv and divergence.csv
-    (replacing them)."""
+    (replacing them); with swept keys, sensitivity.csv and sensitivity-<key>.{png,svg}."""
     paired = pd.DataFrame(columns=PAIRED_COLUMNS) if paired is None else paired
     n_seeds = len({c.seed for c in cells})
     payload = json_payload(cells, status, table, best, divergence, paired)
     written = {
         "compare.csv": table.to_csv(index=False),
-        "compare.md": markdown_report(table, best, divergence, n_seeds, paired),
+        "compare.md": markdown_report(table, best, divergence, n_seeds, paired, sensitivity),
         "compare.json": json.dumps(payload, indent=2) + "\n",
         "paired.csv": paired.to_csv(index=False),
         "divergence.csv": divergence.to_csv(index=False),
@@ -289,4 +299,161 @@ def write_outputs(
         for fmt, data in plot(table).items():
             atomic_write_bytes(out / f"compare.{fmt}", data, force=True)
             files.append(out / f"compare.{fmt}")
+    if sensitivity is not None and not sensitivity.empty:
+        return files + _write_sensitivity(out, sensitivity)
     return files
+
+
+def _write_sensitivity(out: Path, sensitivity: pd.DataFrame) -> list[Path]:
+    atomic_write_text(out / "sensitivity.csv", sensitivity.to_csv(index=False), force=True)
+    files = [out / "sensitivity.csv"]
+    for key in dict.fromkeys(sensitivity["key"]):
+        for fmt, data in sensitivity_plot(sensitivity, key).items():
+            path = out / f"sensitivity-{_UNSAFE_NAME.sub('_', key)}.{fmt}"
+            atomic_write_bytes(path, data, force=True)
+            files.append(path)
+    return files
+
+
+def _ci_text(row: Mapping[str, Any]) -> str:
+    if math.isnan(row["ci95_low"]):
+        return f"{row['mean']:.4f}"
+    return f"{row['mean']:.4f} [{row['ci95_low']:.4f}, {row['ci95_high']:.4f}]"
+
+
+def sensitivity_lines(sensitivity: pd.DataFrame, metric: str = "rmse_vx") -> list[str]:
+    """The markdown's sensitivity section body: per swept key, one row per model × aligner ×
+    encoder × other keys' values, one column per value of the key (``metric``: mean
+    [95 % t-interval] over seeds)."""
+    lines = [
+        f"{HEADERS[metric]} per value of each swept key: mean [{CONFIDENCE_PCT} t-interval] "
+        "over seeds, ablations excluded (every RMSE: `sensitivity.csv`; plots: "
+        "`sensitivity-<key>.png`).",
+    ]
+    rows = sensitivity[sensitivity["metric"] == metric]
+    for key, part in rows.groupby("key", sort=False):
+        values = list(dict.fromkeys(part["value"]))
+        lines += [
+            "",
+            f"### {key}",
+            "",
+            "| model | aligner | encoder | other keys | " + " | ".join(values) + " |",
+            "|---|---|---|---|" + "---:|" * len(values),
+        ]
+        for (model, a, e, others), g in part.groupby(
+            ["model", "aligner", "encoder", "others"], sort=False
+        ):
+            by_value = {r["value"]: _ci_text(r) for r in g.to_dict("records")}
+            cells = [by_value.get(v, "") for v in values]
+            lines.append(f"| {model} | {a} | {e} | {others} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _numeric(values: Sequence[str]) -> list[float] | None:
+    try:
+        return [float(v) for v in values]
+    except ValueError:
+        return None
+
+
+def sensitivity_plot(sensitivity: pd.DataFrame, key: str, metric: str = "rmse_vx") -> dict:
+    """One panel per model: ``metric`` against the values of ``key`` (a numeric axis when
+    every value is a number, else one tick per value), a line per aligner × encoder × other
+    keys' values, mean with 95 % t-interval bars over seeds; PNG and SVG bytes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    rows = sensitivity[(sensitivity["key"] == key) & (sensitivity["metric"] == metric)]
+    models = list(dict.fromkeys(rows["model"]))
+    values = list(dict.fromkeys(rows["value"]))
+    numbers = _numeric(values)
+    fig = Figure(figsize=(3.2 * len(models), 3.4), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(models), squeeze=False)[0]
+    for ax, model in zip(axes, models, strict=True):
+        part = rows[rows["model"] == model]
+        for (a, e, others), g in part.groupby(["aligner", "encoder", "others"], sort=False):
+            pos = {v: (numbers[i] if numbers else i) for i, v in enumerate(values)}
+            x = np.array([pos[v] for v in g["value"]], dtype=float)
+            mean = g["mean"].to_numpy(dtype=float)
+            half = np.nan_to_num(g["ci95_high"].to_numpy(dtype=float) - mean)
+            label = f"{a}/{e}" + (f" {others}" if others else "")
+            ax.errorbar(x, mean, yerr=half, marker="o", capsize=3, label=label)
+        if numbers is None:
+            ax.set_xticks(range(len(values)), values, rotation=30, ha="right", fontsize=8)
+        ax.set_title(model, fontsize=9)
+        ax.set_xlabel(key)
+        ax.set_ylabel(f"{HEADERS[metric]} (m/s)" if metric != "rmse_wz" else "rad/s")
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"{HEADERS[metric]} against {key}: mean ± {CONFIDENCE_PCT} t-interval over seeds")
+    out: dict[str, bytes] = {}
+    for fmt in ("png", "svg"):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, dpi=110)
+        out[fmt] = buf.getvalue()
+    return out
+
+
+def _g(value: Any) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "n/a"
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def selection_markdown(selection: pd.DataFrame, ranks: pd.DataFrame) -> str:
+    """``selection.md``: each label-free score's Spearman ρ against the true target RMSE vx
+    (over cells and over combinations' seed means), the cell it picks next to the truly best,
+    and every cell's scores."""
+    from dadyn.compare.selection import RANKED_OVER, SELECTION_MODEL, TRUTH
+    from dadyn.selection import SCORES
+
+    lines = [
+        "# Label-free model selection",
+        "",
+        f"Scores of each cell's zero-shot model ({SELECTION_MODEL}) that read no target label, "
+        "each an estimate of its target MSE of vx (lower is better): `source_val` (source "
+        "validation error), `iwv_*` (importance-weighted validation, Sugiyama et al. 2007), "
+        "`dev_*` (deep embedded validation, You et al. 2019), `rv_*` (reverse validation, "
+        "Zhong et al. 2010); `*_inputs`: domain classifier / reverse ridge on the flattened "
+        "input windows, `*_latents`: domain classifier / reverse k-NN on the model's latents. "
+        f"Truth: `{TRUTH}`, the target test RMSE vx. `ess_*`: the weights' effective sample "
+        "size (of the source validation windows scored). See docs/compare.md.",
+        "",
+        "## Spearman ρ against the true error, and each score's pick",
+        "",
+        "| score | over | n | ρ | p | picks | its RMSE vx | truly best | its RMSE vx | regret |",
+        "|---|---|---:|---:|---:|---|---:|---|---:|---:|",
+    ]
+    for r in ranks.to_dict("records"):
+        rho = _g(r["spearman_rho"])
+        if not math.isnan(r["spearman_rho"]) and r["spearman_rho"] >= 0.7:
+            rho = f"**{rho}**"
+        lines.append(
+            f"| {r['score']} | {r['over']} | {r['n']} | {rho} | {_g(r['p_value'])} | "
+            f"{_g(r['picked'])} | {_g(r['picked_error'])} | {_g(r['best'])} | "
+            f"{_g(r['best_error'])} | {_g(r['regret'])} |"
+        )
+    lines += ["", "Over: " + "; ".join(f"{k}: {v}" for k, v in RANKED_OVER.items()) + ". "
+              "**Bold**: ρ ≥ 0.7.", "", "## Scores per cell", ""]  # fmt: skip
+    columns = [c for c in selection.columns if c not in ("aligner", "encoder", "variant", "seed")]
+    lines += ["| " + " | ".join(columns) + " |", "|---|" + "---:|" * (len(columns) - 1)]
+    for r in selection.to_dict("records"):
+        lines.append("| " + " | ".join(_g(r[c]) for c in columns) + " |")
+    if selection[list(SCORES)].isna().all(axis=None):
+        lines += ["", "(no cell has the zero-shot model's selection inputs)"]
+    return "\n".join(lines) + "\n"
+
+
+def write_selection(out: Path, selection: pd.DataFrame, ranks: pd.DataFrame) -> list[Path]:
+    """Write ``selection.csv`` (every cell's scores and true error), ``selection_rho.csv``
+    (the ranks) and ``selection.md`` (replacing them); nothing without a finished cell."""
+    if selection.empty:
+        return []
+    written = {
+        "selection.csv": selection.to_csv(index=False),
+        "selection_rho.csv": ranks.to_csv(index=False),
+        "selection.md": selection_markdown(selection, ranks),
+    }
+    for name, text in written.items():
+        atomic_write_text(out / name, text, force=True)
+    return [out / name for name in written]

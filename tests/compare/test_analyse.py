@@ -114,7 +114,7 @@ def test_divergence_against_none(compared) -> None:
     out, _ = compared
     div = pd.read_csv(out / "divergence.csv")
     assert list(div.columns) == [
-        "aligner", "encoder", "seed", "measure", "none", "aligned", "reduced"
+        "aligner", "encoder", "variant", "seed", "measure", "none", "aligned", "reduced"
     ]  # fmt: skip
     assert list(div["aligner"]) == ["mmd", "mmd"] and list(div["seed"]) == [0, 1]
     assert set(div["measure"]) == {"mmd loss"}

@@ -28,8 +28,8 @@ def _table(std: float) -> pd.DataFrame:
 
 
 def _divergence() -> pd.DataFrame:
-    rows = [("mmd", "cnn", 0, "mmd loss", 0.5, 0.25, True),
-            ("mmd", "cnn", 1, "mmd loss", 0.5, 0.75, False)]  # fmt: skip
+    rows = [("mmd", "cnn", FULL, 0, "mmd loss", 0.5, 0.25, True),
+            ("mmd", "cnn", FULL, 1, "mmd loss", 0.5, 0.75, False)]  # fmt: skip
     return pd.DataFrame(rows, columns=DIVERGENCE_COLUMNS)
 
 
@@ -42,7 +42,9 @@ def test_markdown_rows_and_divergence_section() -> None:
     assert want_row + " |" in md.splitlines()
     assert "over 2 seed(s) of RMSE and MAE" in md
     assert best_line(best_combination(table)) + "." in md.splitlines()
-    assert "| mmd | cnn | mmd loss | 0.5000 ± 0.0000 | 0.5000 ± 0.3536 | 1 of 2 seeds |" in md
+    assert (
+        "| mmd | cnn | full | mmd loss | 0.5000 ± 0.0000 | 0.5000 ± 0.3536 | 1 of 2 seeds |" in md
+    )
 
 
 def test_markdown_with_one_seed_and_no_none_aligner() -> None:

@@ -1,0 +1,88 @@
+"""Label-free model selection over a comparison's cells (:mod:`dadyn.selection`): every cell's
+scores of its zero-shot model, the true target error next to them, and how well each score
+ranks the cells.
+
+Each cell's run keeps what the scores need in :data:`SELECTION_FILE` (its
+``Results.selection_inputs``): every row's predictions on the source's validation windows and on
+the target's training windows, with those windows' inputs and latents and the source labels.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from dadyn.atomic import atomic_write_bytes
+from dadyn.compare.plan import KEYS_OF_CELL, Cell, cell_dir
+from dadyn.experiment import ZERO_SHOT
+from dadyn.progress import NullReporter, Reporter
+from dadyn.selection import DIAGNOSTICS, RANK_COLUMNS, SCORES, model_scores, rank_scores
+
+SELECTION_FILE = "selection_inputs.npz"
+"""A cell's selection inputs, beside its run files; written before its completion marker."""
+SELECTION_MODEL = ZERO_SHOT
+"""The model the scores rank: the row that sees no target label."""
+TRUTH = "target_rmse_vx"
+"""The true error the scores are ranked against: the model's target test RMSE vx."""
+SELECTION_COLUMNS = ["cell", *KEYS_OF_CELL, *SCORES, *DIAGNOSTICS, TRUTH]
+RANKED_OVER = {"cells": "every cell (seed by seed)", "combinations": "seed means per combination"}
+
+
+def write_selection_inputs(arrays: Mapping[str, np.ndarray], folder: Path) -> Path:
+    """Write ``arrays`` (``Results.selection_inputs``) into ``folder`` as :data:`SELECTION_FILE`."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(folder / SELECTION_FILE, buf.getvalue(), force=True)
+    return folder / SELECTION_FILE
+
+
+def _truth(folder: Path, model: str) -> float:
+    table = pd.read_csv(folder / "results.csv")
+    row = table[table["model"] == model]
+    return float(row["rmse_vx"].iloc[0]) if len(row) else float("nan")
+
+
+def selection_table(
+    out: Path,
+    cells: Sequence[Cell],
+    *,
+    model: str = SELECTION_MODEL,
+    reporter: Reporter | None = None,
+) -> pd.DataFrame:
+    """:data:`SELECTION_COLUMNS`: every finished cell's label-free scores of ``model``
+    (:func:`dadyn.selection.model_scores`, the domain classifier's folds seeded by the cell's
+    seed) and its true target RMSE vx; a cell without the model's predictions gets NaN."""
+    reporter = reporter or NullReporter()
+    reporter.start("selection", len(cells))
+    rows = []
+    for cell in cells:
+        folder = cell_dir(out, cell)
+        with np.load(folder / SELECTION_FILE) as npz:
+            arrays = {k: npz[k] for k in npz.files}
+        try:
+            scores = model_scores(arrays, model, seed=cell.seed)
+        except KeyError:
+            scores = dict.fromkeys((*SCORES, *DIAGNOSTICS), float("nan"))
+        keys = {k: getattr(cell, k) for k in KEYS_OF_CELL}
+        rows.append({"cell": cell.key, **keys, **scores, TRUTH: _truth(folder, model)})
+        reporter.advance("selection", {})
+    reporter.end("selection")
+    return pd.DataFrame(rows, columns=SELECTION_COLUMNS)
+
+
+def selection_ranks(table: pd.DataFrame) -> pd.DataFrame:
+    """Each score's Spearman ρ against :data:`TRUTH` and its pick (:data:`RANK_COLUMNS`),
+    over every cell and over each combination's seed means (column ``over``)."""
+    by_cell = rank_scores(table, SCORES, TRUTH, "cell")
+    keys = [k for k in KEYS_OF_CELL if k != "seed"]
+    means = table.groupby(keys, sort=False)[[*SCORES, TRUTH]].mean().reset_index()
+    means["combination"] = ["/".join(map(str, r)) for r in means[keys].to_numpy()]
+    by_combo = rank_scores(means, SCORES, TRUTH, "combination")
+    by_cell.insert(0, "over", "cells")
+    by_combo.insert(0, "over", "combinations")
+    return pd.concat([by_cell, by_combo], ignore_index=True)[["over", *RANK_COLUMNS]]
