@@ -89,7 +89,8 @@ def test_best_combination_ranks_full_zero_shot_rows_only() -> None:
     )  # fmt: skip
     best = best_combination(table)
     assert best == {
-        "aligner": "kl", "encoder": "cnn", "rmse_vx_mean": 0.20, "rmse_vx_std": 0.02,
+        "aligner": "kl", "encoder": "cnn", "variant": FULL, "rmse_vx_mean": 0.20,
+        "rmse_vx_std": 0.02,
         "n_seeds": 3, "criterion": CRITERION, "reference": None, "significant": None,
         "n_pairs": None, "mean_diff": None, "ci95": None, "p_value": None,
     }  # fmt: skip
@@ -97,6 +98,17 @@ def test_best_combination_ranks_full_zero_shot_rows_only() -> None:
         "aligner kl, encoder cnn, RMSE vx 0.2000 ± 0.0200 m/s; not tested for significance "
         "(no reference aligner in the grid)"
     )
+
+
+def test_best_combination_ranks_grid_points_and_skips_their_ablations() -> None:
+    point, ablated = "train.lambda_align=2", "no_dyn,train.lambda_align=2"
+    table = _zero_shot_table(
+        [("mmd", "train.lambda_align=0", 0.30, 0.01, 3), ("mmd", point, 0.25, 0.01, 3),
+         ("mmd", ablated, 0.10, 0.01, 3)]
+    )  # fmt: skip
+    best = best_combination(table)
+    assert best is not None and (best["aligner"], best["variant"]) == ("mmd", point)
+    assert "aligner mmd, encoder cnn at train.lambda_align=2, RMSE vx 0.2500" in best_line(best)
 
 
 def test_best_combination_with_one_seed_or_only_ablations() -> None:

@@ -7,13 +7,17 @@ import os
 from pathlib import Path
 from unittest.mock import Mock
 
+import numpy as np
 import pandas as pd
 import pytest
+from scipy import stats
 
 from dadyn.cli import app
 from dadyn.compare import CompareError, CompareGrid, is_finished, plan, run_compare
-from dadyn.experiment import ExperimentConfig
+from dadyn.compare.selection import SELECTION_COLUMNS, SELECTION_FILE, TRUTH
+from dadyn.experiment import ZERO_SHOT, ExperimentConfig
 from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES
+from dadyn.selection import RANK_COLUMNS, SCORES
 from tests.compare.toy import KEYS, compare_args, runner
 
 
@@ -42,6 +46,30 @@ def test_cells_and_outputs(compared) -> None:
     assert (out / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert b"<svg" in (out / "compare.svg").read_bytes()[:500]
     assert "cells: 4 run, 0 rerun (config changed or incomplete), 0 skipped" in stdout
+    assert all((out / "cells" / key / SELECTION_FILE).is_file() for key in KEYS)
+
+
+@pytest.mark.slow
+def test_selection_files(compared) -> None:
+    out, stdout = compared
+    selection = pd.read_csv(out / "selection.csv")
+    assert list(selection.columns) == SELECTION_COLUMNS and list(selection["cell"]) == KEYS
+    for key, truth in zip(KEYS, selection[TRUTH], strict=True):
+        results = pd.read_csv(out / "cells" / key / "results.csv").set_index("model")
+        assert truth == pytest.approx(results.loc[ZERO_SHOT, "rmse_vx"])
+    assert np.isfinite(selection[list(SCORES)].to_numpy()).all()
+    ranks = pd.read_csv(out / "selection_rho.csv")
+    assert list(ranks.columns) == ["over", *RANK_COLUMNS]
+    cells = ranks[ranks["over"] == "cells"].set_index("score")
+    for score in SCORES:
+        rho = stats.spearmanr(selection[score], selection[TRUTH]).statistic
+        assert cells.loc[score, "spearman_rho"] == pytest.approx(rho)
+        assert cells.loc[score, "picked"] == selection.loc[selection[score].idxmin(), "cell"]
+    assert cells["best"].nunique() == 1
+    assert cells["best"].iloc[0] == selection.loc[selection[TRUTH].idxmin(), "cell"]
+    md = (out / "selection.md").read_text()
+    assert md.startswith("# Label-free model selection") and "| iwv_latents | cells | 4 |" in md
+    assert "label-free selection of the zero-shot model" in stdout
 
 
 @pytest.mark.slow
@@ -87,7 +115,7 @@ def test_run_compare_takes_the_planned_cells(compared, data_dirs) -> None:
     assert {n: (out / n).read_bytes() for n in written} == written
     assert [p.name for p in result.files] == [
         "compare.csv", "compare.md", "compare.json", "paired.csv", "divergence.csv",
-        "compare.png", "compare.svg"
+        "compare.png", "compare.svg", "selection.csv", "selection_rho.csv", "selection.md"
     ]  # fmt: skip
     events = [(name, args[0], args[1:] if name != "advance" else sorted(args[1]))
               for name, args, _ in reporter.method_calls]  # fmt: skip
@@ -98,6 +126,9 @@ def test_run_compare_takes_the_planned_cells(compared, data_dirs) -> None:
         ("advance", "divergence", ["mmd", "none"]),
         ("advance", "divergence", ["mmd", "none"]),
         ("end", "divergence", ()),
+        ("start", "selection", (4,)),
+        *[("advance", "selection", [])] * 4,
+        ("end", "selection", ()),
     ]
 
 
