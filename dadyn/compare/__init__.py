@@ -1,16 +1,21 @@
 """Compare aligners and encoders over seeds: a grid of experiments and what it shows.
 
-A :class:`CompareGrid` names the aligners, encoders, number of seeds and ablations on top of
-one base experiment config. :func:`plan` turns it into *cells*, each one
+A :class:`CompareGrid` names the aligners, encoders, number of seeds, ablations and swept
+config keys (``grid``) on top of one base experiment config; :mod:`dadyn.compare.presets` names
+the grids the docs report. :func:`plan` turns it into *cells*, each one
 :func:`~dadyn.experiment.run_experiment` and :func:`~dadyn.report.run_folder.write_run` into
-``<out>/cells/<aligner>-<encoder>[-<variant>]-seed<k>/``; :func:`run_compare` runs the cells
-that are not finished under the same resolved config (in separate processes when more than one
-worker is asked for) and analyses them. The package is in three steps:
+``<out>/cells/<aligner>-<encoder>[-<variant>]-seed<k>/`` (the variant names the ablation and
+the swept keys' values); :func:`run_compare` runs the cells that are not finished under the
+same resolved config (in separate processes when more than one worker is asked for) and
+analyses them. The package is in steps:
 
 - :mod:`dadyn.compare.plan`: the grid, the cells and their resolved configs;
 - :mod:`dadyn.compare.execute`: which cells are finished, the process pool, :func:`run_compare`;
 - :mod:`dadyn.compare.analyse`: the mean ± std table, the paired differences from a
-  reference aligner, the best combination, the divergences.
+  reference aligner, the best combination, the divergences;
+- :mod:`dadyn.compare.sensitivity`: each swept key's errors per value (mean, t-interval);
+- :mod:`dadyn.compare.selection`: label-free selection scores per cell (:mod:`dadyn.selection`)
+  and their Spearman ρ against the true target error.
 
 From the cells' ``results.csv`` the comparison writes (:mod:`dadyn.report.compare`), into
 ``<out>``:
@@ -23,6 +28,10 @@ From the cells' ``results.csv`` the comparison writes (:mod:`dadyn.report.compar
   (``none`` by default), per encoder × variant × model × metric, over seeds × test recordings:
   mean, 95 % bootstrap CI, Wilcoxon signed-rank p, significance (:data:`PAIRED_TEST`);
 - ``compare.png`` / ``compare.svg``: the zero-shot row's RMSE per component, with std bars;
+- ``sensitivity.csv``, ``sensitivity-<key>.png`` / ``.svg`` (with swept keys) and a section of
+  ``compare.md``: each swept key's RMSE per value, mean and 95 % t-interval over seeds;
+- ``selection.csv`` / ``selection_rho.csv`` / ``selection.md``: each cell's label-free scores
+  of its zero-shot model and true target RMSE vx; each score's Spearman ρ and pick;
 - ``divergence.csv``: each aligner's own divergence between the robots' *test* latents
   (``embeddings.npz``), measured on the ``none`` cell of the same encoder and seed and on the
   aligner's own cell, through :meth:`Aligner.measure` (for DANN, whose loss is its own
@@ -55,37 +64,55 @@ from dadyn.compare.plan import (
     ABLATIONS,
     DEFAULT_REFERENCE,
     FULL,
+    MAX_CELLS,
     Cell,
     CompareError,
     CompareGrid,
     cell_dir,
+    grid_points,
+    is_ablation,
     plan,
     reference_aligner,
+    variant_name,
 )
+from dadyn.compare.presets import DEFAULT_PRESET, PRESETS, Preset, resolve_axes
+from dadyn.compare.selection import (
+    SELECTION_FILE,
+    selection_ranks,
+    selection_table,
+)
+from dadyn.compare.sensitivity import sensitivity_table, swept_keys
 
 __all__ = [
     "ABLATIONS",
     "ALPHA",
     "BOOTSTRAP_SEED",
     "CRITERION",
+    "DEFAULT_PRESET",
     "DEFAULT_REFERENCE",
     "FULL",
     "KEYS",
+    "MAX_CELLS",
     "MAX_LATENTS",
     "PAIRED_COLUMNS",
     "PAIRED_TEST",
+    "PRESETS",
+    "SELECTION_FILE",
     "ZERO_SHOT",
     "Cell",
     "CellStatus",
     "CompareError",
     "CompareGrid",
     "CompareResult",
+    "Preset",
     "aligner_measure",
     "best_combination",
     "best_line",
     "cell_dir",
     "cell_results",
     "divergence_table",
+    "grid_points",
+    "is_ablation",
     "is_finished",
     "paired_differences",
     "paired_stats",
@@ -93,6 +120,12 @@ __all__ = [
     "plan",
     "recording_scores",
     "reference_aligner",
+    "resolve_axes",
     "run_compare",
+    "selection_ranks",
+    "selection_table",
+    "sensitivity_table",
     "summary_table",
+    "swept_keys",
+    "variant_name",
 ]
