@@ -56,7 +56,8 @@ def selection_table(
 ) -> pd.DataFrame:
     """:data:`SELECTION_COLUMNS`: every finished cell's label-free scores of ``model``
     (:func:`dadyn.selection.model_scores`, the domain classifier's folds seeded by the cell's
-    seed) and its true target RMSE vx; a cell without the model's predictions gets NaN."""
+    seed) and its true target RMSE vx; a cell without the model's predictions, or with too few
+    windows to weigh, gets NaN scores."""
     reporter = reporter or NullReporter()
     reporter.start("selection", len(cells))
     rows = []
@@ -66,7 +67,7 @@ def selection_table(
             arrays = {k: npz[k] for k in npz.files}
         try:
             scores = model_scores(arrays, model, seed=cell.seed)
-        except KeyError:
+        except (KeyError, ValueError):
             scores = dict.fromkeys((*SCORES, *DIAGNOSTICS), float("nan"))
         keys = {k: getattr(cell, k) for k in KEYS_OF_CELL}
         rows.append({"cell": cell.key, **keys, **scores, TRUTH: _truth(folder, model)})

@@ -187,10 +187,15 @@ def plot(table: pd.DataFrame) -> dict[str, bytes]:
         ax.set_title(f"RMSE {comp}")
         ax.set_ylabel(unit)
     fig.suptitle(f"{ZERO_SHOT} (zero-shot on the target), mean ± std over seeds")
+    return _figure_bytes(fig, dpi=120)
+
+
+def _figure_bytes(fig: Any, dpi: int) -> dict[str, bytes]:
+    """A matplotlib figure as PNG and SVG bytes."""
     out: dict[str, bytes] = {}
     for fmt in ("png", "svg"):
         buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=120)
+        fig.savefig(buf, format=fmt, dpi=dpi)
         out[fmt] = buf.getvalue()
     return out
 
@@ -256,6 +261,7 @@ def json_payload(
                 "aligner": c.aligner,
                 "encoder": c.encoder,
                 "variant": c.variant,
+                "point": dict(c.point),
                 "seed": c.seed,
                 "status": status[c.key],
                 "folder": str(Path("cells") / c.key),
@@ -356,7 +362,9 @@ def _numeric(values: Sequence[str]) -> list[float] | None:
         return None
 
 
-def sensitivity_plot(sensitivity: pd.DataFrame, key: str, metric: str = "rmse_vx") -> dict:
+def sensitivity_plot(
+    sensitivity: pd.DataFrame, key: str, metric: str = "rmse_vx"
+) -> dict[str, bytes]:
     """One panel per model: ``metric`` against the values of ``key`` (a numeric axis when
     every value is a number, else one tick per value), a line per aligner × encoder × other
     keys' values, mean with 95 % t-interval bars over seeds; PNG and SVG bytes."""
@@ -383,15 +391,10 @@ def sensitivity_plot(sensitivity: pd.DataFrame, key: str, metric: str = "rmse_vx
             ax.set_xticks(range(len(values)), values, rotation=30, ha="right", fontsize=8)
         ax.set_title(model, fontsize=9)
         ax.set_xlabel(key)
-        ax.set_ylabel(f"{HEADERS[metric]} (m/s)" if metric != "rmse_wz" else "rad/s")
+        ax.set_ylabel(f"{HEADERS[metric]} ({'rad/s' if metric.endswith('wz') else 'm/s'})")
     axes[0].legend(fontsize=7)
     fig.suptitle(f"{HEADERS[metric]} against {key}: mean ± {CONFIDENCE_PCT} t-interval over seeds")
-    out: dict[str, bytes] = {}
-    for fmt in ("png", "svg"):
-        buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=110)
-        out[fmt] = buf.getvalue()
-    return out
+    return _figure_bytes(fig, dpi=110)
 
 
 def _g(value: Any) -> str:

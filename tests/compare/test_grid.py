@@ -15,16 +15,13 @@ from dadyn.compare import FULL, CompareError, CompareGrid, cell_dir, plan
 from dadyn.compare.presets import PRESETS, resolve_axes
 from dadyn.compare.sensitivity import SENSITIVITY_COLUMNS, sensitivity_table, t_interval
 from dadyn.evaluate import METRIC_COLUMNS
-from dadyn.experiment import MODELS, ZERO_SHOT, ExperimentConfig
+from dadyn.experiment import MODELS, ZERO_SHOT
 from dadyn.report.compare import markdown_report, sensitivity_lines
-from tests.compare.toy import compare_args, runner
+from tests.compare.toy import compare_args, runner, toy_grid
 
 
 def _grid(data_dirs, **kw) -> CompareGrid:
-    base = ExperimentConfig().model_dump(mode="json")
-    base["source"]["params"] = {"data_dir": str(data_dirs[0])}
-    base["target"]["params"] = {"data_dir": str(data_dirs[1])}
-    return CompareGrid(base=base, **{"aligners": ("mmd", "none"), "seeds": 2, **kw})
+    return toy_grid(data_dirs, **{"aligners": ("mmd", "none"), "seeds": 2, **kw})
 
 
 def test_a_grid_crosses_aligners_keys_and_seeds(data_dirs) -> None:
@@ -88,59 +85,6 @@ def test_the_ablations_preset_plans_the_papers_ablations(data_dirs, tmp_path: Pa
     assert [c.key for c in cells] == [
         "mmd-cnn-seed0", "none-cnn-seed0", "mmd-cnn-no_dyn-seed0", "mmd-cnn-no_align-seed0"
     ]  # fmt: skip
-
-
-@pytest.mark.parametrize(
-    ("extra", "message"),
-    [
-        (["--grid", "train.lamda_align=0,0.5"],
-         "error: grid train.lamda_align=0: train.lamda_align: Extra inputs are not permitted "
-         "(did you mean 'lambda_align'?)"),
-        (["--grid", "trian.lambda_align=0"],
-         "error: grid trian.lambda_align=0: trian: Extra inputs are not permitted "
-         "(did you mean 'train'?)"),
-        (["--grid", "train.lambda_align=0,x"],
-         "error: grid train.lambda_align=x: train.lambda_align: Input should be a valid number, "
-         "unable to parse string as a number (got 'x')"),
-        (["--grid", "window.length=20,2.5"],
-         "error: grid window.length=2.5: window.length: Input should be a valid integer, got a "
-         "number with a fractional part (got 2.5)"),
-        (["--grid", "train.lambda_align="],
-         "error: grid key 'train.lambda_align' has no value (a grid of no cells): give "
-         "train.lambda_align=V1,..."),
-        (["--grid", "train.lambda_align=0,,1"],
-         "error: grid key 'train.lambda_align' has an empty value in '0, , 1'"),
-        (["--grid", "train.lambda_align=0,0.0"],
-         "error: grid key 'train.lambda_align' has the value '0.0' twice"),
-        (["--grid", "train.lambda_align=0", "--grid", "train.lambda_align=1"],
-         "error: grid key 'train.lambda_align' is given twice"),
-        (["--grid", "seed=1,2"], "error: grid key 'seed': compare sets it per cell; use --seeds"),
-        (["--grid", "aligner.name=kl"],
-         "error: grid key 'aligner.name': compare sets it per cell; use --aligners"),
-        (["--grid", "lambda_align"],
-         "error: --grid lambda_align: give KEY=V1,V2,... (--grid train.lambda_align=0,0.5)"),
-        (["--grid", "aligner.params.sigma=0.5"],
-         "error: grid point aligner.params.sigma=0.5: aligner 'none' with encoder 'cnn': "
-         "invalid experiment config: aligner.params.sigma: Extra inputs are not permitted "
-         "(got 0.5)"),
-        (["--grid", "train.lambda_align=0,1,2", "--max-cells", "10"],
-         "error: the grid has 12 cells, more than --max-cells 10; sweep fewer values or raise "
-         "--max-cells"),
-        (["--grid", "train.lambda_align=0,1", "--ablations", "align"],
-         "error: ablation 'align' sets train.lambda_align, which the grid sweeps; drop one"),
-        (["--max-cells", "0"], "error: --max-cells must be at least 1, got 0"),
-        (["--preset", "sweep"],
-         "error: unknown preset 'sweep'; choose from: ablations, aligners, lambda-sweep"),
-    ],
-)  # fmt: skip
-def test_a_bad_grid_is_refused_in_one_line_before_anything_runs(
-    data_dirs, tmp_path: Path, extra: list[str], message: str
-) -> None:
-    out = tmp_path / "cmp"
-    res = runner.invoke(app, [*compare_args(data_dirs, out), *extra])
-    assert res.exit_code == 1, res.output
-    assert res.stderr.strip() == message
-    assert not out.exists()
 
 
 def _write_results(out: Path, cells, value) -> None:

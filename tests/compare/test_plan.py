@@ -1,4 +1,5 @@
-"""Planning: cell order, ablations, plugin parameters, and bad input refused before any run."""
+"""Planning: cell order, ablations, plugin parameters, and bad input (flags, overrides, grids,
+presets) refused in a line or two before any run."""
 
 from __future__ import annotations
 
@@ -9,15 +10,11 @@ import pytest
 from dadyn import registry as reg
 from dadyn.cli import app
 from dadyn.compare import FULL, CompareError, CompareGrid, cell_dir, plan
-from dadyn.experiment import ExperimentConfig
-from tests.compare.toy import compare_args, runner
+from tests.compare.toy import compare_args, runner, toy_grid
 
 
 def _grid(data_dirs, **kw) -> CompareGrid:
-    base = ExperimentConfig().model_dump(mode="json")
-    base["source"]["params"] = {"data_dir": str(data_dirs[0])}
-    base["target"]["params"] = {"data_dir": str(data_dirs[1])}
-    return CompareGrid(base=base, **{"aligners": ("mmd", "kl"), "seeds": 1, **kw})
+    return toy_grid(data_dirs, **{"aligners": ("mmd", "kl"), "seeds": 1, **kw})
 
 
 def test_plan_ablations_and_plugin_params(data_dirs) -> None:
@@ -92,6 +89,44 @@ def test_plan_refuses_a_bad_grid(data_dirs, kw: dict, message: str) -> None:
         (["-o", "train.lamda_dyn=0"],
          "error: invalid experiment config:\n"
          "  train.lamda_dyn: Extra inputs are not permitted (got 0)"),
+        (["--grid", "train.lamda_align=0,0.5"],
+         "error: grid train.lamda_align=0: train.lamda_align: Extra inputs are not permitted "
+         "(did you mean 'lambda_align'?)"),
+        (["--grid", "trian.lambda_align=0"],
+         "error: grid trian.lambda_align=0: trian: Extra inputs are not permitted "
+         "(did you mean 'train'?)"),
+        (["--grid", "train.lambda_align=0,x"],
+         "error: grid train.lambda_align=x: train.lambda_align: Input should be a valid number, "
+         "unable to parse string as a number (got 'x')"),
+        (["--grid", "window.length=20,2.5"],
+         "error: grid window.length=2.5: window.length: Input should be a valid integer, got a "
+         "number with a fractional part (got 2.5)"),
+        (["--grid", "train.lambda_align="],
+         "error: grid key 'train.lambda_align' has no value (a grid of no cells): give "
+         "train.lambda_align=V1,..."),
+        (["--grid", "train.lambda_align=0,,1"],
+         "error: grid key 'train.lambda_align' has an empty value in '0, , 1'"),
+        (["--grid", "train.lambda_align=0,0.0"],
+         "error: grid key 'train.lambda_align' has the value '0.0' twice"),
+        (["--grid", "train.lambda_align=0", "--grid", "train.lambda_align=1"],
+         "error: grid key 'train.lambda_align' is given twice"),
+        (["--grid", "seed=1,2"], "error: grid key 'seed': compare sets it per cell; use --seeds"),
+        (["--grid", "aligner.name=kl"],
+         "error: grid key 'aligner.name': compare sets it per cell; use --aligners"),
+        (["--grid", "lambda_align"],
+         "error: --grid lambda_align: give KEY=V1,V2,... (--grid train.lambda_align=0,0.5)"),
+        (["--grid", "aligner.params.sigma=0.5"],
+         "error: grid point aligner.params.sigma=0.5: aligner 'none' with encoder 'cnn': "
+         "invalid experiment config: aligner.params.sigma: Extra inputs are not permitted "
+         "(got 0.5)"),
+        (["--grid", "train.lambda_align=0,1,2", "--max-cells", "10"],
+         "error: the grid has 12 cells, more than --max-cells 10; sweep fewer values or raise "
+         "--max-cells"),
+        (["--grid", "train.lambda_align=0,1", "--ablations", "align"],
+         "error: ablation 'align' sets train.lambda_align, which the grid sweeps; drop one"),
+        (["--max-cells", "0"], "error: --max-cells must be at least 1, got 0"),
+        (["--preset", "sweep"],
+         "error: unknown preset 'sweep'; choose from: ablations, aligners, lambda-sweep"),
     ],
 )  # fmt: skip
 def test_bad_input_is_refused_before_anything_runs(

@@ -66,7 +66,7 @@ def test_json_payload_nulls_and_cells() -> None:
     assert back["best_line"] == "no finished combination to rank"
     assert back["rows"][0]["rmse_vx_std"] is None and back["rows"][0]["n_seeds"] == 2
     assert back["cells"] == [{"key": "mmd-cnn-no_dyn-seed1", "aligner": "mmd", "encoder": "cnn",
-                              "variant": "no_dyn", "seed": 1, "status": "rerun",
+                              "variant": "no_dyn", "point": {}, "seed": 1, "status": "rerun",
                               "folder": "cells/mmd-cnn-no_dyn-seed1"}]  # fmt: skip
     assert [d["reduced"] for d in back["divergence"]] == [True, False]
 

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from typer.testing import CliRunner
+
+from dadyn.compare import CompareGrid
+from dadyn.experiment import ExperimentConfig
 
 runner = CliRunner()
 
@@ -30,3 +34,11 @@ def compare_args(data_dirs, out: Path, *extra: str, aligners: str = "mmd,none") 
         "-o", "train.batch_size=128",
         *extra,
     ]  # fmt: skip
+
+
+def toy_grid(data_dirs, **kw: Any) -> CompareGrid:
+    """A grid on the default config over the toy robots' data folders (``kw``: the rest)."""
+    base = ExperimentConfig().model_dump(mode="json")
+    base["source"]["params"] = {"data_dir": str(data_dirs[0])}
+    base["target"]["params"] = {"data_dir": str(data_dirs[1])}
+    return CompareGrid(base=base, **kw)
