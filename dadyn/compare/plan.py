@@ -213,13 +213,21 @@ def value_text(value: Any) -> str:
     return value if isinstance(value, str) else json.dumps(value)
 
 
-def _one_line(exc: ValidationError) -> str:
+def _one_line(exc: ValidationError, key: str | None = None) -> str:
+    """The config's issues in one line; with ``key``, only those at, above or below it."""
     issues = validation_issues(exc, "invalid experiment config", ExperimentConfig)
+    if key is not None:
+        issues = [
+            i
+            for i in issues
+            if i.where == key or key.startswith(f"{i.where}.") or i.where.startswith(f"{key}.")
+        ]
     return "; ".join(f"{i.where}: {i.message}" for i in issues)
 
 
 def _check_axis(base: Mapping[str, Any], key: str, values: Sequence[Any]) -> tuple[str, ...]:
-    """The axis's value texts, each validated on the base config alone."""
+    """The axis's value texts, each validated on the base config alone (problems of the base
+    itself are left to the cells' configs)."""
     if not key or any(not part for part in key.split(".")):
         raise CompareError(f"grid key {key!r} is not a dotted config key (train.lambda_align)")
     if key in PER_CELL_KEYS:
@@ -231,14 +239,15 @@ def _check_axis(base: Mapping[str, Any], key: str, values: Sequence[Any]) -> tup
     if not all(texts):
         raise CompareError(f"grid key {key!r} has an empty value in {', '.join(texts)!r}")
     parsed = []
+    plain = json.loads(json.dumps(dict(base), default=str))
     for text in texts:
         try:
-            data = apply_overrides(dict(base), [f"{key}={text}"])
-            ExperimentConfig.model_validate(data)
+            ExperimentConfig.model_validate(apply_overrides(plain, [f"{key}={text}"]))
         except ConfigFileError as exc:
             raise CompareError(f"grid {key}={text}: {exc}") from exc
         except ValidationError as exc:
-            raise CompareError(f"grid {key}={text}: {_one_line(exc)}") from exc
+            if problems := _one_line(exc, key):
+                raise CompareError(f"grid {key}={text}: {problems}") from exc
         value = apply_overrides({}, [f"v={text}"])["v"]
         if value in parsed:
             raise CompareError(f"grid key {key!r} has the value {text!r} twice")

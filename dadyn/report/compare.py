@@ -135,7 +135,7 @@ def markdown_report(
         "",
         f"Mean ± sample std (ddof = 1) over {n_seeds} seed(s) of RMSE and MAE on the target's "
         "test recordings (m/s for vx, vy; rad/s for wz). Variants: full (as configured), "
-        "no_dyn (λ_dyn = 0), no_align (λ_align = 0).",
+        "no_dyn (λ_dyn = 0), no_align (λ_align = 0), and each grid point's key=value.",
         "",
         best_line(best) + ".",
         "",

@@ -137,3 +137,15 @@ def test_bad_input_is_refused_before_anything_runs(
     assert res.exit_code == 1, res.output
     assert res.stderr.strip() == message
     assert not out.exists()
+
+
+def test_a_bad_base_config_is_not_blamed_on_a_grid_value(data_dirs, tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    extra = ["-o", "train.lamda_dyn=0", "--grid", "train.lambda_align=0,0.5"]
+    res = runner.invoke(app, [*compare_args(data_dirs, out), *extra])
+    assert res.exit_code == 1, res.output
+    assert res.stderr.strip() == (
+        "error: grid point train.lambda_align=0: train.lamda_dyn: Extra inputs are not "
+        "permitted (did you mean 'lambda_dyn'?)"
+    )
+    assert not out.exists()
