@@ -33,10 +33,17 @@ def _subsample(ws: WindowSet, seed: int) -> WindowSet:
     return ws.subset(torch.randperm(len(ws), generator=gen)[:MAX_SELECTION_WINDOWS].sort().values)
 
 
+def input_summary(x: torch.Tensor) -> np.ndarray:
+    """Windows (W × T × F) as each feature's mean and standard deviation over time (W × 2F):
+    what a domain classifier or a reverse model on the inputs sees, small enough to fit
+    quickly (a flattened window has T·F numbers)."""
+    return torch.cat([x.mean(1), x.std(1)], 1).numpy()
+
+
 def selection_inputs(
     ctx: RowContext, fitted: Mapping[str, FittedRow], scales: Mapping[str, np.ndarray]
 ) -> dict[str, np.ndarray]:
-    """Arrays keyed ``<split>/inputs`` (flattened windows), ``<split>/latents`` (when the run
+    """Arrays keyed ``<split>/inputs`` (:func:`input_summary`), ``<split>/latents`` (when the run
     trained the autoencoder), ``source_val/labels`` (SI) and ``<split>/pred/<row>`` (each
     row's predictions in SI units: the heads' output × that robot's label ``scales``), for
     the splits of :data:`SELECTION_SPLITS`, at most :data:`MAX_SELECTION_WINDOWS` windows each.
@@ -46,7 +53,7 @@ def selection_inputs(
     for key, (domain, split) in SELECTION_SPLITS.items():
         (ws,) = ctx.windows([domain], split)
         ws = _subsample(ws.labelled() if domain == "source" else ws, ctx.config.seed)
-        out[f"{key}/inputs"] = ws.x().flatten(1).numpy()
+        out[f"{key}/inputs"] = input_summary(ws.x())
         if encoder is not None:
             out[f"{key}/latents"] = encode(encoder, ws)
         if domain == "source":

@@ -30,14 +30,16 @@ def test_selection_inputs_and_an_unchanged_table(monkeypatch) -> None:
     val = data.source.splits["val"].labelled()
     n_val = min(len(val), MAX_SELECTION_WINDOWS)
     n_tt = min(len(data.target.splits["train"]), MAX_SELECTION_WINDOWS)
-    assert arrays["source_val/inputs"].shape == (n_val, val.x().flatten(1).shape[1])
+    assert arrays["source_val/inputs"].shape == (n_val, 2 * data.n_features)
     assert arrays["target_train/latents"].shape[0] == n_tt
     for model in MODELS:
         assert arrays[f"source_val/pred/{model}"].shape == (n_val, 3)
         assert arrays[f"target_train/pred/{model}"].shape == (n_tt, 3)
     if len(val) <= MAX_SELECTION_WINDOWS:
         np.testing.assert_array_equal(arrays["source_val/labels"], val.y().numpy())
-        np.testing.assert_array_equal(arrays["source_val/inputs"], val.x().flatten(1).numpy())
+        x = val.x().numpy().astype(np.float64)
+        summary = np.concatenate([x.mean(1), x.std(1, ddof=1)], 1)
+        np.testing.assert_allclose(arrays["source_val/inputs"], summary, rtol=1e-4, atol=1e-5)
     scores = model_scores(arrays, ZERO_SHOT, seed=0)
     assert all(np.isfinite(scores[s]) for s in SCORES)
 
