@@ -417,8 +417,9 @@ def selection_markdown(selection: pd.DataFrame, ranks: pd.DataFrame) -> str:
         "each an estimate of its target MSE of vx (lower is better): `source_val` (source "
         "validation error), `iwv_*` (importance-weighted validation, Sugiyama et al. 2007), "
         "`dev_*` (deep embedded validation, You et al. 2019), `rv_*` (reverse validation, "
-        "Zhong et al. 2010); `*_inputs`: domain classifier / reverse ridge on the flattened "
-        "input windows, `*_latents`: domain classifier / reverse k-NN on the model's latents. "
+        "Zhong et al. 2010); `*_inputs`: domain classifier / reverse ridge on each input "
+        "window's per-feature mean and std, `*_latents`: domain classifier / reverse k-NN on "
+        "the model's latents. "
         f"Truth: `{TRUTH}`, the target test RMSE vx. `ess_*`: the weights' effective sample "
         "size (of the source validation windows scored). See docs/compare.md.",
         "",

@@ -6,7 +6,8 @@ default: the comparison's criterion is RMSE vx) without a target label:
 
 - ``source_val``: the plain source validation error;
 - ``iwv_<space>``: importance-weighted validation (:mod:`.iwv`), weights from a domain
-  classifier (:mod:`.weights`) on the windows' flattened ``inputs`` or on the model's
+  classifier (:mod:`.weights`) on the windows' ``inputs`` (each feature's mean and std over
+  the window) or on the model's
   ``latents``;
 - ``dev_<space>``: deep embedded validation (:mod:`.dev`), the same weights;
 - ``rv_inputs`` / ``rv_latents``: reverse validation (:mod:`.reverse`), a ridge on the inputs /
