@@ -19,6 +19,41 @@ if TYPE_CHECKING:
     from dadyn.compare.presets import Axes
 
 
+AlignersOpt = Annotated[
+    str | None, typer.Option(help="Comma-separated aligner plugins (default: the preset's).")
+]
+EncodersOpt = Annotated[
+    str | None, typer.Option(help="Comma-separated encoder plugins (default: the preset's).")
+]
+AblationsOpt = Annotated[
+    str | None,
+    typer.Option(
+        help="Comma-separated: dyn (λ_dyn = 0), align (λ_align = 0); for the first aligner "
+        "and encoder, at every grid point (default: the preset's)."
+    ),
+]
+GridOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--grid",
+        help="KEY=V1,V2,...: sweep an experiment config key (train.lambda_align, "
+        "aligner.params.sigma, window.length, ...), crossed with aligners, encoders and seeds; "
+        "repeatable (the keys' product). Replaces the preset's values of KEY.",
+    ),
+]
+PresetOpt = Annotated[
+    str | None,
+    typer.Option(
+        help="A named comparison: aligners (every built-in aligner; the default), ablations "
+        "(the paper's: MMD without λ_dyn, without λ_align), lambda-sweep (every aligner × "
+        "λ_align 0, 0.1, 0.5, 2). See docs/compare.md."
+    ),
+]
+MaxCellsOpt = Annotated[
+    int, typer.Option(help="Refuse a grid of more cells than this, before any runs.")
+]
+
+
 def _names(text: str, flag: str) -> tuple[str, ...]:
     names = [n.strip() for n in text.split(",")]
     if not any(names):
@@ -228,42 +263,14 @@ def _print_result(result: CompareResult, folder: Path) -> None:
 def compare(
     source: SourceOpt = None,
     target: TargetOpt = None,
-    aligners: Annotated[
-        str | None,
-        typer.Option(help="Comma-separated aligner plugins (default: the preset's)."),
-    ] = None,
-    encoders: Annotated[
-        str | None, typer.Option(help="Comma-separated encoder plugins (default: the preset's).")
-    ] = None,
+    aligners: AlignersOpt = None,
+    encoders: EncodersOpt = None,
     seeds: Annotated[str, typer.Option(help="Seeds per combination (0, 1, …).")] = "3",
     epochs: EpochsOpt = None,
-    ablations: Annotated[
-        str | None,
-        typer.Option(
-            help="Comma-separated: dyn (λ_dyn = 0), align (λ_align = 0); for the first "
-            "aligner and encoder (default: the preset's)."
-        ),
-    ] = None,
-    grid: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--grid",
-            help="KEY=V1,V2,...: sweep an experiment config key (train.lambda_align, "
-            "aligner.params.sigma, window.length, ...), crossed with aligners, encoders and "
-            "seeds; repeatable (the keys' product). Replaces the preset's values of KEY.",
-        ),
-    ] = None,
-    preset: Annotated[
-        str | None,
-        typer.Option(
-            help="A named comparison: aligners (every built-in aligner; the default), "
-            "ablations (the paper's: MMD without λ_dyn, without λ_align), lambda-sweep "
-            "(every aligner × λ_align 0, 0.1, 0.5, 2)."
-        ),
-    ] = None,
-    max_cells: Annotated[
-        int, typer.Option(help="Refuse a grid of more cells than this, before any runs.")
-    ] = 500,
+    ablations: AblationsOpt = None,
+    grid: GridOpt = None,
+    preset: PresetOpt = None,
+    max_cells: MaxCellsOpt = 500,
     out: Annotated[
         Path | None, typer.Option(help="Comparison folder (default runs/compare-<robots>).")
     ] = None,

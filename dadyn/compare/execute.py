@@ -240,6 +240,18 @@ def run_compare(
     _run_cells(todo, out, n_workers, datasets, done)
     reporter.end("cells")
 
+    return _analyse(out, list(cells), status, errors, ref, reporter)
+
+
+def _analyse(
+    out: Path,
+    cells: list[Cell],
+    status: dict[str, CellStatus],
+    errors: dict[str, str],
+    ref: str | None,
+    reporter: Reporter,
+) -> CompareResult:
+    """Analyse the finished cells and write every output of the comparison."""
     finished = [c for c in cells if status[c.key] != "failed" and is_finished(out, c)]
     table = summary_table(out, finished)
     paired = paired_table(out, finished, ref)
@@ -251,16 +263,6 @@ def run_compare(
     files = report.write_outputs(out, cells, status, table, best, divergence, paired, sensitivity)
     files += report.write_selection(out, selection, ranks)
     return CompareResult(
-        out,
-        list(cells),
-        status,
-        errors,
-        table,
-        divergence,
-        best,
-        files,
-        paired,
-        sensitivity,
-        selection,
-        ranks,
-    )
+        out, cells, status, errors, table, divergence, best, files, paired,
+        sensitivity, selection, ranks,
+    )  # fmt: skip

@@ -160,3 +160,12 @@ def test_a_grid_runs_end_to_end(data_dirs, tmp_path: Path) -> None:
     assert (out / "sensitivity-window.length.png").read_bytes()[:4] == b"\x89PNG"
     again = runner.invoke(app, args, env={"COLUMNS": "200"})
     assert "cells: 0 run, 0 rerun (config changed or incomplete), 2 skipped" in again.stdout
+
+
+def test_the_commands_max_cells_is_the_librarys() -> None:
+    import inspect
+
+    from dadyn.cli.compare import compare
+    from dadyn.compare import MAX_CELLS
+
+    assert inspect.signature(compare).parameters["max_cells"].default == MAX_CELLS
