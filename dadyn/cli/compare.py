@@ -246,7 +246,7 @@ def _print_result(result: CompareResult, folder: Path) -> None:
         console.print(_paired_table(result))
     if not result.divergence.empty:
         console.print(_divergence_table(result))
-    if not result.selection_ranks.empty:
+    if not result.selection.empty:
         console.print(_selection_table(result))
     console.print(best_line(result.best), soft_wrap=True)
     console.print(
