@@ -8,6 +8,7 @@ naming the file.
 
 from __future__ import annotations
 
+import csv
 import json
 from collections import defaultdict
 from pathlib import Path
@@ -27,6 +28,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "TABLE_SUFFIXES",
+    "lines_text",
+    "ragged_csv_lines",
     "read_recording",
     "read_recording_folder",
     "read_sidecar",
@@ -40,6 +43,7 @@ _EXACT_CSV: dict[str, str] = (
     {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
 )
 """``read_csv`` options that parse every float64 exactly (pandas 3 does by default)."""
+_SHOWN_LINES = 5
 
 
 def sidecar_path(path: Path | str) -> Path:
@@ -78,13 +82,32 @@ def _json_kind(value: object) -> str:
     return "an array"
 
 
+class _RepeatedKey(ValueError):
+    """A JSON object that gives one key twice (``json`` would keep the last silently)."""
+
+    def __init__(self, key: str) -> None:
+        super().__init__(key)
+        self.key = key
+
+
+def _unique_keys(pairs: list[tuple[str, object]]) -> dict[str, object]:
+    """``json.loads``'s ``object_pairs_hook`` that refuses a key given twice."""
+    seen: set[str] = set()
+    for key, _ in pairs:
+        if key in seen:
+            raise _RepeatedKey(key)
+        seen.add(key)
+    return dict(pairs)
+
+
 def read_sidecar(path: Path | str) -> RecordingMeta:
     """Read and validate a sidecar JSON file.
 
     Raises
     ------
     RecordingError
-        The file is missing, not JSON, or not a valid :class:`RecordingMeta`; one problem per
+        The file is missing, not JSON, gives a key twice, or is not a valid
+        :class:`RecordingMeta`; one problem per
         invalid field, e.g. ``"runs/a.json: field 'sample_rate': Input should be greater than
         0 (got -1)"``.
     """
@@ -95,7 +118,11 @@ def read_sidecar(path: Path | str) -> RecordingMeta:
             Issue(source, None, "sidecar is missing (every table needs <stem>.json)")
         )
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(path.read_text(encoding="utf-8"), object_pairs_hook=_unique_keys)
+    except _RepeatedKey as exc:
+        raise RecordingError(
+            Issue(source, f"field {exc.key!r}", "appears twice; give each field once")
+        ) from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise RecordingError(
             Issue(source, None, f"cannot read the sidecar: {_describe(exc)}")
@@ -113,18 +140,84 @@ def read_sidecar(path: Path | str) -> RecordingMeta:
         ) from exc
 
 
+def lines_text(lines: list[int]) -> str:
+    """``line 7``, ``lines 7, 9`` or ``lines 7, 9, 11, 12, 13 and 4 more``."""
+    if len(lines) == 1:
+        return f"line {lines[0]}"
+    more = len(lines) - _SHOWN_LINES
+    return f"lines {', '.join(map(str, lines[:_SHOWN_LINES]))}" + (
+        f" and {more} more" if more > 0 else ""
+    )
+
+
+def ragged_csv_lines(path: Path, n_fields: int) -> tuple[list[tuple[int, int]], list[int]]:
+    """(line, fields) of the CSV lines with fewer fields than ``n_fields`` (the header's), and
+    the lines with more; blank lines aside. Lines are the file's, the header being line 1."""
+    short: list[tuple[int, int]] = []
+    long: list[int] = []
+    with path.open(newline="", encoding="utf-8", errors="replace") as handle:
+        reader = csv.reader(handle)
+        next(reader, None)
+        for row in reader:
+            if row and len(row) < n_fields:
+                short.append((reader.line_num, len(row)))
+            elif len(row) > n_fields:
+                long.append(reader.line_num)
+    return short, long
+
+
+def _csv_header(path: Path) -> list[str]:
+    """The header's fields as written (pandas renames repeated and empty ones)."""
+    with path.open(newline="", encoding="utf-8-sig") as handle:
+        return next(csv.reader(handle), [])
+
+
+def _csv_shape(path: Path, table: pd.DataFrame) -> pd.DataFrame:
+    """Refuse CSV lines with more or fewer fields than the header, which ``read_csv`` would
+    shift into other columns or fill with NaN; name the columns as the header does."""
+    source = str(path)
+    header = _csv_header(path)
+    short, long = ragged_csv_lines(path, len(header))
+    issues = []
+    if long:
+        issues.append(
+            Issue(
+                source,
+                lines_text(long),
+                f"more fields than the header's {len(header)}: a separator too many (a trailing "
+                "comma?) or a column without a name; the values after it would be shifted",
+            )
+        )
+    if short:
+        fields = ", ".join(str(n) for _, n in short[:_SHOWN_LINES])
+        issues.append(
+            Issue(
+                source,
+                lines_text([line for line, _ in short]),
+                f"fewer fields than the header's {len(header)} ({fields}): the line is cut short "
+                "(a truncated file?); its missing values cannot be told from NaN",
+            )
+        )
+    if issues:
+        raise RecordingError(issues)
+    if len(header) == table.shape[1]:
+        table.columns = header
+    return table
+
+
 def _read_table(path: Path) -> pd.DataFrame:
     kind = _table_format(path)
     if not path.is_file():
         raise RecordingError(Issue(str(path), None, "file not found"))
     try:
-        if kind == "csv":
-            return pd.read_csv(path, **_EXACT_CSV)
-        return pd.read_parquet(path, engine="pyarrow")
+        if kind == "parquet":
+            return pd.read_parquet(path, engine="pyarrow")
+        table = pd.read_csv(path, **_EXACT_CSV)
     except _READ_ERRORS as exc:
         raise RecordingError(
             Issue(str(path), None, f"cannot read the {kind} table: {_describe(exc)}")
         ) from exc
+    return _csv_shape(path, table)
 
 
 def read_recording(

@@ -16,9 +16,11 @@ class RecordingMeta(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    robot: str = Field(description="robot plugin name or data-folder robot name")
+    robot: str = Field(min_length=1, description="robot plugin name or data-folder robot name")
     recording_id: str = Field(min_length=1)
-    sample_rate: float = Field(gt=0, allow_inf_nan=False, description="[Hz]")
+    sample_rate: float = Field(
+        gt=0, allow_inf_nan=False, strict=True, description="[Hz]; a JSON number"
+    )
     split: Split | None = Field(default=None, description="split hint, or none")
     provenance: dict[str, Any] = Field(
         default_factory=dict,

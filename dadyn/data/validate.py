@@ -128,10 +128,10 @@ def validate_table(
     Checks, in this order: at least :data:`MIN_ROWS` rows; duplicated column names; unknown
     columns; missing sensor columns; fin columns (``fin{i}_amp`` and ``fin{i}_offset`` for
     every fin 1..n, no gaps); the frequency (``fin_freq`` or ``fin{i}_freq`` for every fin, not
-    both); the fin count against ``n_fins``; per column, a real numeric dtype (not bool, not
-    complex) and finite values (sensor, fin and frequency columns must be finite; labels, poses
-    and diagnostics may be NaN but not infinite); ``time`` strictly increasing; the median
-    time step against ``1 / sample_rate`` within 1 %.
+    both); the fin count against ``n_fins``; per column of a table with rows, a real numeric
+    dtype (not bool, not complex) and finite values (sensor, fin and frequency columns must be
+    finite; labels, poses and diagnostics may be NaN but not infinite); ``time`` strictly
+    increasing; the median time step against ``1 / sample_rate`` within 1 %.
 
     Parameters
     ----------
@@ -179,7 +179,7 @@ def validate_table(
         add(f"has {_plural(n_found, 'fin')} ({_fin_span(n_found)}), {who} has {n_fins}")
 
     time: np.ndarray | None = None
-    for name in unique:
+    for name in unique if len(table) else []:
         role = column_role(name)
         if role is None or counts[name] > 1:
             continue

@@ -6,7 +6,6 @@ row's line is given too (``row 17 (line 19)``: the header is line 1).
 
 from __future__ import annotations
 
-import csv
 import difflib
 from pathlib import Path
 from typing import Literal
@@ -16,6 +15,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from dadyn.data.io import lines_text, ragged_csv_lines
 from dadyn.importers.checks import Place, check_times
 from dadyn.importers.errors import Issue, SourceError
 from dadyn.importers.mapping import ColumnSpec, ImportMapping
@@ -31,7 +31,6 @@ _EXACT_CSV: dict[str, str] = (
 )
 _LISTED = 30
 _PARQUET_MAGIC = b"PAR1"
-_SHOWN_LINES = 5
 
 
 def si_values(name: str, spec: ColumnSpec, raw: np.ndarray) -> np.ndarray:
@@ -118,41 +117,15 @@ def _truncated_csv_tail(path: Path, n_fields: int) -> tuple[int, int] | None:
     return fields, lines + 1
 
 
-def _ragged_lines(path: Path, n_fields: int) -> tuple[list[tuple[int, int]], list[int]]:
-    """(line, fields) of the CSV lines with fewer fields than the header, and the lines with
-    more; blank lines, and an unterminated last line (:func:`_truncated_csv_tail`), aside."""
-    short: list[tuple[int, int]] = []
-    long: list[int] = []
-    with path.open(newline="", encoding="utf-8", errors="replace") as handle:
-        reader = csv.reader(handle)
-        next(reader, None)
-        for row in reader:
-            if row and len(row) < n_fields:
-                short.append((reader.line_num, len(row)))
-            elif len(row) > n_fields:
-                long.append(reader.line_num)
-    return short, long
-
-
-def _listed(lines: list[int]) -> str:
-    """``line 7``, ``lines 7, 9`` or ``lines 7, 9, 11, 12, 13 and 4 more``."""
-    if len(lines) == 1:
-        return f"line {lines[0]}"
-    more = len(lines) - _SHOWN_LINES
-    return f"lines {', '.join(map(str, lines[:_SHOWN_LINES]))}" + (
-        f" and {more} more" if more > 0 else ""
-    )
-
-
 def _ragged_csv(path: Path, n_fields: int, cut_line: int | None) -> list[str]:
     """Refuse CSV lines with more fields than the header (the columns may be shifted); the
     warning for lines cut short mid-file, whose missing fields become NaN."""
-    short, long = _ragged_lines(path, n_fields)
+    short, long = ragged_csv_lines(path, n_fields)
     if long:
         raise SourceError(
             Issue(
                 str(path),
-                _listed(long),
+                lines_text(long),
                 f"more fields than the header's {n_fields}: a field separator too many or a "
                 "column without a header name, so the columns after it may be shifted; fix "
                 "the line(s) or the header",
@@ -168,7 +141,7 @@ def _ragged_csv(path: Path, n_fields: int, cut_line: int | None) -> list[str]:
             "missing fields are NaN"
         ]
     return [
-        f"{_listed([line for line, _ in short])}: fewer fields than the header's {n_fields} "
+        f"{lines_text([line for line, _ in short])}: fewer fields than the header's {n_fields} "
         "(the lines are cut short): their missing fields are NaN"
     ]
 

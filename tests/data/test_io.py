@@ -234,9 +234,108 @@ def test_long_invalid_values_are_shortened(tmp_path: Path) -> None:
         read_recording(path)
     shown = repr("x" * 200)[:57] + "..."
     assert str(info.value) == (
-        f"{tmp_path / 'r.json'}: field 'sample_rate': Input should be a valid number, "
-        f"unable to parse string as a number (got {shown})"
+        f"{tmp_path / 'r.json'}: field 'sample_rate': Input should be a valid number (got {shown})"
     )
+
+
+def refusal(path: Path) -> str:
+    """The message of the error that reading ``path`` raises."""
+    with pytest.raises(RecordingError) as info:
+        read_recording(path)
+    return str(info.value)
+
+
+@pytest.mark.parametrize(("value", "shown"), [(True, "True"), ("50", "'50'"), ("5e1", "'5e1'")])
+def test_a_sample_rate_that_is_not_a_json_number_is_refused(
+    tmp_path: Path, value: object, shown: str
+) -> None:
+    """Found by tests/data/test_fuzz.py: ``true`` was read as 1 Hz and ``"50"`` as 50 Hz."""
+    text = json.dumps({"robot": "ucat", "recording_id": "r", "sample_rate": value})
+    path = write_sidecar(tmp_path, text)
+    assert refusal(path) == (
+        f"{tmp_path / 'r.json'}: field 'sample_rate': Input should be a valid number (got {shown})"
+    )
+
+
+def test_a_sidecar_key_given_twice_is_refused(tmp_path: Path) -> None:
+    """Found by tests/data/test_fuzz.py: ``json`` kept the last of two values silently."""
+    text = '{"robot": "ucat", "recording_id": "r", "sample_rate": 50.0, "sample_rate": 10.0}'
+    path = write_sidecar(tmp_path, text)
+    assert refusal(path) == (
+        f"{tmp_path / 'r.json'}: field 'sample_rate': appears twice; give each field once"
+    )
+    nested = (
+        '{"robot": "ucat", "recording_id": "r", "sample_rate": 50, "provenance": {"a": 1, "a": 2}}'
+    )
+    (tmp_path / "r.json").write_text(nested, encoding="utf-8")
+    with pytest.raises(RecordingError, match=r"r\.json: field 'a': appears twice"):
+        read_recording(path)
+
+
+def test_an_empty_robot_name_is_refused(tmp_path: Path) -> None:
+    path = write_sidecar(tmp_path, '{"robot": "", "recording_id": "r", "sample_rate": 50}')
+    assert refusal(path) == (
+        f"{tmp_path / 'r.json'}: field 'robot': String should have at least 1 character (got '')"
+    )
+
+
+def test_a_csv_with_only_a_header_says_no_rows_once(tmp_path: Path) -> None:
+    """Found by tests/data/test_fuzz.py: every column of the empty table (object dtype once
+    read) was also reported as 'dtype is object, not numeric'."""
+    rec = canonical_recording()
+    path = write_recording(rec, tmp_path / "r.csv")
+    path.write_text(path.read_text().splitlines()[0] + "\n")
+    assert refusal(path) == f"{path}: the table has no rows"
+
+
+def _csv_lines(tmp_path: Path) -> tuple[Path, list[str]]:
+    path = write_recording(canonical_recording(n_rows=20), tmp_path / "r.csv")
+    return path, path.read_text().splitlines()
+
+
+def test_a_trailing_comma_on_every_line_is_refused_not_shifted(tmp_path: Path) -> None:
+    """Found by tests/data/test_fuzz.py: ``read_csv`` took the first column for the index and
+    shifted every value one column to the left."""
+    path, lines = _csv_lines(tmp_path)
+    n = lines[0].count(",") + 1
+    path.write_text("\n".join([lines[0], *(line + "," for line in lines[1:])]) + "\n")
+    assert refusal(path) == (
+        f"{path}: lines 2, 3, 4, 5, 6 and 15 more: more fields than the header's {n}: a "
+        "separator too many (a trailing comma?) or a column without a name; the values after "
+        "it would be shifted"
+    )
+
+
+@pytest.mark.parametrize("where", ["mid-file", "at the end"])
+def test_a_line_cut_short_is_refused_not_nan_filled(tmp_path: Path, where: str) -> None:
+    """Found by tests/data/test_fuzz.py: the missing fields of a line cut short mid-file
+    became NaN labels; a file cut mid-line failed on a NaN that named no line."""
+    path, lines = _csv_lines(tmp_path)
+    n = lines[0].count(",") + 1
+    k = 5 if where == "mid-file" else len(lines) - 1
+    lines[k] = lines[k].rsplit(",", 2)[0]
+    path.write_text("\n".join(lines) + ("\n" if where == "mid-file" else ""))
+    assert refusal(path) == (
+        f"{path}: line {k + 1}: fewer fields than the header's {n} ({n - 2}): the line is cut "
+        "short (a truncated file?); its missing values cannot be told from NaN"
+    )
+
+
+def test_csv_column_names_are_read_as_written(tmp_path: Path) -> None:
+    """Found by tests/data/test_fuzz.py: ``read_csv`` renamed a repeated column 'gyro_x.1' and
+    an empty one 'Unnamed: 12', so the messages named columns that the file does not have."""
+    path, lines = _csv_lines(tmp_path)
+    header = lines[0].split(",")
+    header[header.index("gyro_y")] = "gyro_x"
+    header[header.index("acc_x")] = ""
+    path.write_text("\n".join([",".join(header), *lines[1:]]) + "\n")
+    assert refusal(path).splitlines() == [
+        f"{path}: column 'gyro_x': appears 2 times; each column must appear once",
+        f"{path}: column '': unknown column",
+        f"{path}: column 'gyro_y': required column is missing",
+        f"{path}: column 'acc_x': required column is missing",
+    ]
+    assert list(read_recording(path, validate=False).table.columns) == header
 
 
 def test_invalid_sidecar_fields_are_each_named(tmp_path: Path) -> None:
@@ -286,20 +385,6 @@ def test_corrupt_csv_names_the_file_and_chains_the_cause(
         read_recording(path)
     assert str(info.value) == f"{path}: cannot read the csv table: {detail}"
     assert isinstance(info.value.__cause__, pd.errors.ParserError | pd.errors.EmptyDataError)
-
-
-def test_csv_cut_mid_row_fails_validation_at_the_last_row(tmp_path: Path) -> None:
-    rec = canonical_recording(n_rows=40)
-    path = write_recording(rec, tmp_path / "r.csv")
-    text = path.read_text()
-    last_line = text.rstrip("\n").rsplit("\n", 1)[1]
-    path.write_text(text.rstrip("\n")[: -len(last_line) // 2])
-    with pytest.raises(RecordingError) as info:
-        read_recording(path)
-    first = info.value.issues[0]
-    assert first.source == str(path)
-    assert first.row == 39
-    assert first.message.startswith("nan in a ")
 
 
 def test_descriptor_checks_fin_count_and_sample_rate(tmp_path: Path) -> None:
