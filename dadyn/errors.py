@@ -10,6 +10,8 @@ dadyn, so that any layer can use it.
 from __future__ import annotations
 
 import difflib
+import json
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from types import UnionType
@@ -122,14 +124,22 @@ def _fields_at(model: type[BaseModel], loc: Sequence[int | str]) -> list[str]:
     return sorted({f.alias or n for m in models for n, f in m.model_fields.items()})
 
 
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
 def format_loc(loc: Sequence[int | str], prefix: str = "") -> str:
-    """A pydantic location as a TOML key path: ``fins[0].area``, ``aligner.params.sigma``."""
+    """A pydantic location as a TOML key path: ``fins[0].area``, ``aligner.params.sigma``;
+    a key that is not a bare TOML key is quoted (``columns."gyro x"``, ``columns."a\\nb"``),
+    so that the path stays on one line."""
     out = prefix
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
         else:
-            out += f".{part}" if out else str(part)
+            key = str(part)
+            if not _BARE_KEY.fullmatch(key):
+                key = json.dumps(key, ensure_ascii=not key.isprintable())
+            out += f".{key}" if out else key
     return out or "(top level)"
 
 

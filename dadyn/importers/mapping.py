@@ -31,6 +31,7 @@ from dadyn.data.schema import (
     known_columns,
     parse_fin_column,
 )
+from dadyn.errors import format_loc
 from dadyn.importers.errors import Issue, MappingError, validation_issues
 from dadyn.importers.units import TIME_UNITS, dimension_of, unit_factor
 from dadyn.robot import G0
@@ -63,7 +64,10 @@ FIN_ANGLE_FIELDS = ("amp", "offset")
 
 
 class _Model(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid", populate_by_name=True)
+    """Strict: a TOML value of another type is refused, never converted (``true`` is not 1,
+    ``"50"`` is not 50); an integer stands for a float."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", populate_by_name=True, strict=True)
 
 
 def normalize_msgtype(name: str) -> str:
@@ -263,7 +267,7 @@ class ImportMapping(_Model):
     def _sources(self, kind: SourceKind) -> list[tuple[str, str]]:
         """(canonical column, mapping key) for every source, duplicates kept."""
         found: list[tuple[str, str]] = []
-        columns = [(name, f"columns.{name}") for name in self.columns]
+        columns = [(name, format_loc(["columns", name])) for name in self.columns]
         bag = self.rosbag
         if kind != "rosbag" or bag is None:
             return columns
@@ -280,7 +284,9 @@ class ImportMapping(_Model):
                     (c, f"rosbag.fins.layout[{i}]") for i, c in enumerate(bag.fins.layout) if c
                 ]
             else:
-                found += [(c, f"rosbag.fins.fields.{c}") for c in bag.fins.fields or {}]
+                found += [
+                    (c, format_loc(["rosbag", "fins", "fields", c])) for c in bag.fins.fields or {}
+                ]
         return found + columns
 
     def problems(self, kind: SourceKind) -> list[tuple[str, str]]:
@@ -311,7 +317,7 @@ def _unknown_column(name: str, vocabulary: list[str]) -> str:
 def _column_problems(
     name: str, spec: ColumnSpec, kind: SourceKind, vocabulary: list[str]
 ) -> list[tuple[str, str]]:
-    key = f"columns.{name}"
+    key = format_loc(["columns", name])
     if column_role(name) is None or name == "time":
         what = "the time comes from [time]" if name == "time" else _unknown_column(name, vocabulary)
         return [(key, what)]
@@ -376,11 +382,13 @@ def _rosbag_problems(bag: RosbagSpec | None, vocabulary: list[str]) -> list[tupl
                 found.append((f"rosbag.fins.layout[{i}]", _fin_column(name, vocabulary)))
         for name, path in (fins.fields or {}).items():
             if parse_fin_column(name) is None and name != FIN_FREQ_COLUMN:
-                found.append((f"rosbag.fins.fields.{name}", _fin_column(name, vocabulary)))
+                found.append(
+                    (format_loc(["rosbag", "fins", "fields", name]), _fin_column(name, vocabulary))
+                )
             if not FIELD_PATH.fullmatch(path):
                 found.append(
                     (
-                        f"rosbag.fins.fields.{name}",
+                        format_loc(["rosbag", "fins", "fields", name]),
                         f"{path!r} is not a field path such as 'amplitude[0]'",
                     )
                 )

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from dadyn.errors import format_loc
 from dadyn.importers.checks import Place, check_times
 from dadyn.importers.errors import Issue, SourceError
 from dadyn.importers.mapping import ImportMapping, RosbagSpec, normalize_msgtype
@@ -194,7 +195,7 @@ def _plan(bag: RosbagSpec, mapping: ImportMapping) -> dict[str, _Topic]:
             t.add(path)
     for name, spec in mapping.columns.items():
         if spec.topic is not None and spec.field is not None:
-            topic(spec.topic, f"columns.{name}").add(spec.field)
+            topic(spec.topic, format_loc(["columns", name])).add(spec.field)
     return topics
 
 

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from dadyn.data.schema import ColumnRole, column_role
+from dadyn.errors import format_loc
 from dadyn.importers.checks import Place
 from dadyn.importers.report import ColumnKind
 
@@ -84,7 +85,7 @@ def constant_signals(
     for name, spec in mapping.columns.items():
         if spec.value is None:
             continue
-        place = Place(source, f"columns.{name}")
+        place = Place(source, format_loc(["columns", name]))
         out.append(
             Signal(
                 name,

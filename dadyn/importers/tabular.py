@@ -16,6 +16,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from dadyn.data.io import lines_text, ragged_csv_lines
+from dadyn.errors import format_loc
 from dadyn.importers.checks import Place, check_times
 from dadyn.importers.errors import Issue, SourceError
 from dadyn.importers.mapping import ColumnSpec, ImportMapping
@@ -183,7 +184,7 @@ def _needed(mapping: ImportMapping) -> dict[str, str]:
     needed = {mapping.time.column: "[time] column"}
     for name, spec in mapping.columns.items():
         if spec.source is not None:
-            needed.setdefault(spec.source, f"columns.{name}")
+            needed.setdefault(spec.source, format_loc(["columns", name]))
     return needed
 
 

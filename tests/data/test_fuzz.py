@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dadyn.data.io import read_recording, sidecar_path
@@ -35,16 +35,8 @@ from dadyn_microcat import MICROCAT_DESCRIPTOR
 from dadyn_ucat import UCAT_DESCRIPTOR
 
 from .factory import canonical_table
+from .fuzzing import FUZZ, assert_located, same
 
-settings.register_profile(
-    "dadyn-fuzz",
-    derandomize=True,
-    database=None,
-    deadline=None,
-    print_blob=True,
-    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-)
-FUZZ = settings.get_profile("dadyn-fuzz")
 TABLE_EXAMPLES = int(os.environ.get("FUZZ_N", 1000))
 FILE_EXAMPLES = int(os.environ.get("FUZZ_N", 600))
 
@@ -349,17 +341,6 @@ def cases(draw: st.DrawFn) -> Case:
     return case
 
 
-def _assert_located(lines: list[str], sources: tuple[str, ...]) -> None:
-    """Every line names one of the files, then a place or message; no traceback text."""
-    assert lines, "an error with no message"
-    for line in lines:
-        assert line.startswith(sources), line
-        assert all(line.count(s) <= 1 for s in sources), line
-        rest = line.split(": ", 1)
-        assert len(rest) == 2 and rest[1].strip(), line
-        assert "Traceback" not in line, line
-
-
 def _assert_issues(issues: list[Issue], source: str) -> None:
     for issue in issues:
         assert isinstance(issue, Issue)
@@ -367,7 +348,8 @@ def _assert_issues(issues: list[Issue], source: str) -> None:
         assert "\n" not in str(issue), str(issue)
         if issue.column is not None:
             assert f"column {issue.column!r}" in str(issue)
-    _assert_located([str(i) for i in issues] or ["x: ok"], (source, "x"))
+    if issues:
+        assert_located([str(i) for i in issues], (source,))
 
 
 @settings(FUZZ, max_examples=TABLE_EXAMPLES)
@@ -433,19 +415,6 @@ def _edit_text(path: Path, edit: str, at: int) -> None:
     path.write_text(text, encoding="utf-8")
 
 
-def _same(a: Any, b: Any) -> bool:
-    """Equal values of the same JSON kind: ``True`` is not ``1.0``, nor ``"50"`` 50."""
-    if isinstance(a, bool) or isinstance(b, bool):
-        return type(a) is type(b) and a == b
-    if isinstance(a, int | float) and isinstance(b, int | float):
-        return a == b
-    if isinstance(a, dict) and isinstance(b, dict):
-        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-    if isinstance(a, list) and isinstance(b, list):
-        return len(a) == len(b) and all(map(_same, a, b))
-    return type(a) is type(b) and a == b
-
-
 def _expected(column: pd.Series, suffix: str) -> np.ndarray:
     """The values a reader must give back for a written column."""
     if suffix == ".parquet":
@@ -479,11 +448,12 @@ def test_reading_accepts_as_written_or_refuses_with_located_lines(
     except DadynError as exc:
         lines = str(exc).splitlines()
         assert len(lines) == len(exc.issues), case.steps
-        _assert_located(lines, (str(path), str(sidecar_path(path))))
+        assert_located(lines, (str(path), str(sidecar_path(path))))
         return
     assert isinstance(case.sidecar, dict), case.steps
     assert case.text_edit in (None, "crlf", "blank"), case.steps
-    assert _same(rec.meta.model_dump(), {"split": None, "provenance": {}} | case.sidecar)
+    assert same(rec.meta.model_dump(), {"split": None, "provenance": {}} | case.sidecar)
     _assert_read_as_written(case, rec.table)
     assert all(column_role(str(c)) is not None for c in rec.table.columns)
-    _assert_located([str(w) for w in warnings] or [f"{path}: ok"], (str(path),))
+    if warnings:
+        assert_located([str(w) for w in warnings], (str(path),))

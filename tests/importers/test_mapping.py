@@ -190,3 +190,26 @@ def test_conversions_to_si() -> None:
         [math.radians(1.0)]
     )
     assert unit_factor("Pa", "mbar") == 100.0
+
+
+def test_a_key_that_is_not_a_bare_toml_key_is_quoted_on_one_line() -> None:
+    """Found by tests/importers/test_fuzz_mapping.py: a key with a line break in it broke the
+    message into two lines, the second naming no file."""
+    text = LAB_MAPPING.replace("[columns]", '[columns]\n"a\\nb" = "gx"')
+    assert _error(text) == "m.toml: columns.\"a\\nb\": 'a\\nb' is not a canonical column"
+    text = LAB_MAPPING.replace('roll = { from = "roll_deg"', 'roll = { "fr om" = 1, from = "x"')
+    assert _error(text) == (
+        "m.toml: columns.roll.\"fr om\": Extra inputs are not permitted (did you mean 'from'?)"
+    )
+
+
+def test_a_value_of_another_toml_type_is_refused_not_converted() -> None:
+    """Found by tests/importers/test_fuzz_mapping.py: ``sample_rate = "50.0"`` was read as
+    50 Hz, ``degrees = 1`` as true and ``median_window = true`` as 1."""
+    text = LAB_MAPPING.replace("sample_rate = 50.0", 'sample_rate = "50.0"')
+    assert _error(text) == "m.toml: sample_rate: Input should be a valid number (got '50.0')"
+    text = LAB_MAPPING + "\n[checks]\ndegrees = 1\n[labels]\nmedian_window = true\nmax_gap = 1\n"
+    assert _error(text).splitlines() == [
+        "m.toml: labels.median_window: Input should be a valid integer (got True)",
+        "m.toml: checks.degrees: Input should be a valid boolean (got 1)",
+    ]
