@@ -21,9 +21,10 @@ import json
 import math
 import os
 import tomllib
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import Field, ValidationError
 
@@ -34,6 +35,9 @@ from dadyn.errors import DadynError, Issue, validation_issues, validation_messag
 from dadyn.plugin import PluginConfig
 from dadyn.registry import PluginConfigError, PluginError, registry
 from dadyn.robot import Robot, RobotDescriptor
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "ROBOT_FILE",
@@ -228,7 +232,29 @@ class FolderRobot(Robot):
         problems = validate_table(table, source=f"{source} with [features]")
         if problems:
             raise RecordingError(problems)
+        self._check_feature_ranges(table, recording.recording_id)
         return Recording(meta=recording.meta, table=table)
+
+    def _check_feature_ranges(self, table: pd.DataFrame, rid: str) -> None:
+        """The range checks of the columns ``[features]`` gave: errors raise, warnings are
+        issued as :class:`~dadyn.data.ranges.RangeWarning`."""
+        from dadyn.data.ranges import RangeWarning, check_table
+
+        robot_file = str(self.path / ROBOT_FILE)
+        found = check_table(
+            table[list(self.features)], source=robot_file, descriptor=self._descriptor
+        )
+        errors, warned = (
+            [
+                Issue(robot_file, f"features.{i.column}", f"recording {rid!r}: {i.message}")
+                for i in kind
+            ]
+            for kind in (found.errors, found.warnings)
+        )
+        for issue in warned:
+            warnings.warn(str(issue), RangeWarning, stacklevel=3)
+        if errors:
+            raise FolderRobotError(errors)
 
 
 def folder_robot(folder: Path | str) -> FolderRobot | None:

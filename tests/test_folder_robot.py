@@ -6,12 +6,14 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from dadyn import experiment
 from dadyn.cli import app
 from dadyn.data.io import write_recording
+from dadyn.data.ranges import RangeWarning
 from dadyn.errors import DadynError
 from dadyn.experiment import Component, ExperimentConfig
 from dadyn.folder_robot import (
@@ -289,3 +291,45 @@ def test_recordings_validate_against_a_robot_folder(
     res = runner.invoke(app, [*args, "./nobot"])
     assert res.exit_code == 1
     assert res.stderr.strip() == "error: ./nobot: robot folder not found"
+
+
+def _bigbot_with(tmp_path: Path, features: str = "") -> tuple[FolderRobot, Path]:
+    """The robot folder 'bigbot' (U-CAT's descriptor) with one moving 500-row recording."""
+    folder = _robot_folder(tmp_path, "bigbot", features=features)
+    rec = canonical_recording("run1", robot="bigbot", n_rows=500)
+    rec.table["gyro_z"] = 0.5 * np.sin(rec.table["time"])
+    rec.table.loc[[100, 300], "gyro_z"] = 20.0
+    path = write_recording(rec, folder / "run1.parquet")
+    robot = resolve_robot(str(folder))
+    assert isinstance(robot, FolderRobot)
+    return robot, path
+
+
+def test_a_folder_robots_range_warnings_are_issued(tmp_path: Path) -> None:
+    """The range checks' warnings of a folder robot's recordings were dropped."""
+    robot, path = _bigbot_with(tmp_path)
+    with pytest.warns(RangeWarning) as caught:
+        assert len(robot.recordings()) == 1
+    assert max(f.frequency_range[1] for f in UCAT_DESCRIPTOR.fins) == 2.3
+    assert [str(w.message) for w in caught] == [
+        f"{path}: column 'gyro_z', row 100: gyro_z reaches 20, beyond 2π × 2.3 Hz, one turn "
+        f"per stroke at robot 'bigbot''s highest fin frequency in 2 of 500 rows (rows 100, "
+        "300); give angular rates in rad/s (deg/s × π/180) (may be real: a collision?)",
+        f"{path}: column 'gyro_z', row 100: single-sample spikes (robust z-score of the steps "
+        "into and out of them > 50) in 2 of 500 rows (rows 100, 300); remove them at the "
+        "source, or re-import the log (the importer drops spikes before resampling)",
+    ]
+
+
+def test_a_folder_robots_features_are_range_checked(tmp_path: Path) -> None:
+    """A [features] constant in degrees was added to the recordings unchecked."""
+    features = '\n[features]\nfin3_amp = 54.0\nfin3_offset = "fin1_offset"\n'
+    folder = _robot_folder(tmp_path, "smallbot", n_fins=2, features=features)
+    write_recording(canonical_recording("run1", robot="smallbot", n_fins=2), folder / "r.csv")
+    with pytest.raises(FolderRobotError) as info:
+        resolve_robot(str(folder)).recordings()
+    assert str(info.value) == (
+        f"{folder / 'robot.toml'}: features.fin3_amp: recording 'run1': fin3_amp reaches 54, "
+        "beyond ±2π in 50 of 50 rows (rows 0, 1, 2, 3, 4, ...); give angles in radians "
+        "(degrees × π/180)"
+    )

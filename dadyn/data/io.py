@@ -13,12 +13,14 @@ import json
 from collections import defaultdict
 from pathlib import Path
 from typing import TYPE_CHECKING
+from warnings import warn
 
 import pandas as pd
 import pyarrow as pa
 from pydantic import ValidationError
 
 from dadyn.atomic import atomic_path, exists_error
+from dadyn.data.ranges import RangeWarning
 from dadyn.data.recording import Recording, RecordingMeta
 from dadyn.data.validate import RecordingError, validate_recording
 from dadyn.errors import Issue, validation_issues
@@ -356,6 +358,7 @@ def read_recording_folder(
     descriptor: RobotDescriptor | None = None,
     validate: bool = True,
     robot_source: str | None = None,
+    warnings: list[Issue] | None = None,
 ) -> list[Recording]:
     """Read every recording in a folder (not its subfolders), sorted by recording id.
 
@@ -373,6 +376,10 @@ def read_recording_folder(
         Check every table.
     robot_source
         Where ``descriptor`` comes from (a ``robot.toml``), for messages.
+    warnings
+        Receives the range checks' warnings (see :mod:`dadyn.data.ranges`); when ``None``,
+        each is issued as a :class:`~dadyn.data.ranges.RangeWarning` (the CLI prints it as one
+        ``warning:`` line), so that a robot's recordings never lose them.
 
     Returns
     -------
@@ -402,21 +409,36 @@ def read_recording_folder(
         if len(owners) > 1
     ]
     recordings: list[tuple[Recording, Path]] = []
+    found: list[Issue] = []
     for table in tables:
         if len(by_sidecar[sidecar_path(table)]) > 1:
             continue
         try:
             rec = read_recording(
-                table, descriptor=descriptor, validate=validate, robot_source=robot_source
+                table,
+                descriptor=descriptor,
+                validate=validate,
+                warnings=found,
+                robot_source=robot_source,
             )
         except RecordingError as exc:
             problems.extend(exc.issues)
         else:
             recordings.append((rec, table))
     problems += _shared_ids(folder, recordings)
+    _hand_over(found, warnings)
     if problems:
         raise RecordingError(problems)
     return [rec for rec, _ in sorted(recordings, key=lambda item: item[0].recording_id)]
+
+
+def _hand_over(found: list[Issue], warnings: list[Issue] | None) -> None:
+    """Add the range checks' warnings to ``warnings``, or issue them as warnings."""
+    if warnings is not None:
+        warnings += found
+        return
+    for issue in found:
+        warn(str(issue), RangeWarning, stacklevel=3)
 
 
 def _folder_tables(folder: Path) -> list[Path]:

@@ -22,6 +22,15 @@ before resampling) and by a test of the simulator's own output. Bounds:
 - ``acc_*``: ``2π · f_max · v_max``, a speed swinging by its largest value at the highest fin
   frequency (plus ``g`` on a source signal that may still include gravity).
 
+Without a descriptor (a recording whose robot is not installed), the checks that need no
+robot: fin frequencies within 0 to :data:`MAX_FIN_FREQUENCY`; fin angles, roll and pitch
+within ±2π and ±π; pressure as above, with a guess of the unit it is in (bar, kPa, hPa, a
+depth); rates within ``2π ·`` the recording's own highest fin frequency (at least
+:data:`MIN_RATE_FREQUENCY`). With or without one: yaw's change against the integral of
+``gyro_z`` (:func:`yaw_gyro_ratio`: degrees turn 57× faster, deg/s 57× slower) and the time
+column's sample rate (:data:`MIN_SAMPLE_RATE` to :data:`MAX_SAMPLE_RATE`: a time in ms or µs
+falls outside it) and its gaps (steps over :data:`GAP_STEPS` median steps, a warning).
+
 Fin, angle and pressure bounds are hard: any row beyond is an error. Rates, speeds and
 accelerations may be real for a few rows (a collision): more than :data:`ERROR_FRACTION` of the
 rows beyond, or any value beyond :data:`HARD_FACTOR` × the bound, is an error; fewer is a
@@ -33,7 +42,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -53,22 +62,31 @@ __all__ = [
     "ERROR_FRACTION",
     "FIN_TOLERANCE",
     "FIN_TOLERANCE_ABS",
+    "GAP_STEPS",
     "HARD_FACTOR",
     "MAX_BODY_LENGTHS_PER_S",
     "MAX_DEPTH",
+    "MAX_FIN_FREQUENCY",
+    "MAX_SAMPLE_RATE",
+    "MIN_RATE_FREQUENCY",
+    "MIN_SAMPLE_RATE",
     "PRESSURE_MIN",
     "SPIKE_COLUMNS",
     "SPIKE_Z",
+    "UNIT_RATIO",
     "Bound",
     "Locate",
     "RangeCheck",
+    "RangeWarning",
     "bound_of",
     "check_column",
     "check_table",
     "column_bounds",
     "degrees_problem",
+    "pressure_unit_guess",
     "rows_text",
     "spike_rows",
+    "yaw_gyro_ratio",
 ]
 
 G0 = 9.80665
@@ -95,7 +113,33 @@ DEGREES_SPAN = 7.0
 """Largest span [rad] of roll or pitch, and of a yaw step, that radians can show (> 2π)."""
 DEGREES_JUMP = 7.0
 """A step of a yaw signal larger than this [rad] is a wrap at ±180°: the yaw is in degrees."""
+MAX_FIN_FREQUENCY = 20.0
+"""Highest plausible fin frequency [Hz] without a descriptor: fast fish beat their tails at
+up to ~20 Hz; fin-paddled robots stay below a few Hz."""
+MIN_RATE_FREQUENCY = 1.0
+"""Without a descriptor, rates are bounded by ``2π ×`` the recording's highest fin frequency,
+but at least this [Hz] (a recording whose fins barely move still turns)."""
+MIN_SAMPLE_RATE = 1.0
+"""Lowest plausible sample rate [Hz] of a recording's time column."""
+MAX_SAMPLE_RATE = 10_000.0
+"""Highest plausible sample rate [Hz] of a recording's time column."""
+GAP_STEPS = 5.0
+"""A time step over this many median steps is a gap (a warning)."""
+UNIT_RATIO = 10.0
+"""Beyond this ratio of yaw's change to the integral of ``gyro_z`` (or below its inverse),
+one of them is in degrees."""
+MIN_TURN = 0.05
+"""Windows where ``gyro_z`` integrates to less than this [rad] are left out of the ratio."""
+MIN_WINDOWS = 10
+"""The fewest 1 s windows, turning by :data:`MIN_TURN` or more, that give a ratio."""
 _ANGLE_EPS = 1e-6
+_RATE_COLUMNS = ("gyro_x", "gyro_y", "gyro_z", "wz", "true_wz")
+
+
+class RangeWarning(UserWarning):
+    """A range check's warning about a recording that is read without a list to receive it
+    (a few rows beyond a soft bound, single-sample spikes, gaps in time); the CLI prints each
+    as one ``warning:`` line."""
 
 
 @dataclass(frozen=True)
@@ -159,6 +203,26 @@ def _fin_bounds(descriptor: RobotDescriptor) -> dict[str, Bound]:
     return out
 
 
+def _rate_bounds(rate: float, why: str) -> dict[str, Bound]:
+    fix = "give angular rates in rad/s (deg/s × π/180)"
+    return {c: Bound(-rate, rate, why, fix, False) for c in _RATE_COLUMNS}
+
+
+def _free_rate_bounds(table: pd.DataFrame) -> dict[str, Bound]:
+    """Rate bounds without a descriptor, from the table's own highest fin frequency."""
+    f_max = MIN_RATE_FREQUENCY
+    for name in map(str, table.columns):
+        parsed = parse_fin_column(name)
+        if name == "fin_freq" or (parsed is not None and parsed[1] == "freq"):
+            values = table[name].to_numpy(dtype=np.float64, na_value=np.nan)
+            finite = values[np.isfinite(values)]
+            if finite.size:
+                f_max = max(f_max, float(finite.max()))
+    f_max = min(f_max, MAX_FIN_FREQUENCY)
+    why = f"2π × {f_max:g} Hz, one turn per stroke at the recording's highest fin frequency"
+    return _rate_bounds(2 * math.pi * f_max, why)
+
+
 def _size_bounds(descriptor: RobotDescriptor, gravity: bool) -> dict[str, Bound]:
     f_max = max(f.frequency_range[1] for f in descriptor.fins)
     rate = 2 * math.pi * f_max
@@ -170,9 +234,7 @@ def _size_bounds(descriptor: RobotDescriptor, gravity: bool) -> dict[str, Bound]
     acc_why = f"{MAX_BODY_LENGTHS_PER_S:g} body lengths/s swinging at {f_max:g} Hz"
     if gravity:
         acc_why += " plus g"
-    out: dict[str, Bound] = {}
-    for c in ("gyro_x", "gyro_y", "gyro_z", "wz", "true_wz"):
-        out[c] = Bound(-rate, rate, rate_why, "give angular rates in rad/s (deg/s × π/180)", False)
+    out = _rate_bounds(rate, rate_why)
     for c in ("vx", "vy", "true_vx", "true_vy"):
         out[c] = Bound(-speed, speed, speed_why, "give speeds in m/s (cm/s × 0.01)", False)
     for c in ("acc_x", "acc_y", "acc_z"):
@@ -208,16 +270,27 @@ def column_bounds(descriptor: RobotDescriptor | None, *, gravity: bool = False) 
         ),
     }
     if descriptor is None:
-        return out
+        return out | {"fin_freq": _FREE_FREQUENCY}
     return out | _fin_bounds(descriptor) | _size_bounds(descriptor, gravity)
 
 
+_FREE_FREQUENCY = Bound(
+    0.0,
+    MAX_FIN_FREQUENCY,
+    f"0 to {MAX_FIN_FREQUENCY:g} Hz (no fin strokes faster)",
+    "give fin frequencies in Hz (rad/s ÷ 2π), or describe the robot to check its own range",
+)
+
+
 def bound_of(name: str, bounds: dict[str, Bound]) -> Bound | None:
-    """The bound of a column: from ``bounds``, else ±2π for a fin angle (beyond is degrees)."""
+    """The bound of a column: from ``bounds``, else ±2π for a fin angle (beyond is degrees)
+    and 0 to :data:`MAX_FIN_FREQUENCY` for a fin frequency."""
     if name in bounds:
         return bounds[name]
     parsed = parse_fin_column(name)
-    if parsed is not None and parsed[1] != "freq":
+    if parsed is not None and parsed[1] == "freq":
+        return _FREE_FREQUENCY
+    if parsed is not None:
         return Bound(-2 * math.pi, 2 * math.pi, "±2π", "give angles in radians (degrees × π/180)")
     return None
 
@@ -336,13 +409,116 @@ def degrees_problem(column: str, values: np.ndarray) -> str | None:
     return None
 
 
+def pressure_unit_guess(values: np.ndarray) -> str | None:
+    """What a pressure column beyond the absolute water pressure in Pa looks like, from its
+    median: a depth or gauge pressure, bar or psi, kPa, hPa or mbar, or Pa without the
+    atmosphere; ``None`` above the bound or without finite values."""
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return None
+    m = float(np.median(finite))
+    for top, guess in (
+        (0.8, "a depth in metres, or a gauge pressure in bar"),
+        (22.0, "bar or psi (absolute), or a depth in metres"),
+        (80.0, "a depth in metres"),
+        (800.0, "kPa (absolute)"),
+        (2.2e3, "kPa, or hPa or mbar (absolute)"),
+        (2.2e4, "hPa or mbar (absolute)"),
+        (PRESSURE_MIN, "a gauge pressure in Pa (without the atmosphere's)"),
+    ):
+        if m < top:
+            return guess
+    return None
+
+
+def yaw_gyro_ratio(yaw: np.ndarray, gyro_z: np.ndarray, rate: float) -> float | None:
+    """The median, over 1 s windows, of yaw's change over the integral of ``gyro_z``.
+
+    About 1 when both are in radians; 57 when yaw is in degrees, 1/57 when the gyro is in
+    deg/s. Windows where the robot turns by less than :data:`MIN_TURN`, or yaw steps by more
+    than :data:`DEGREES_JUMP` (a wrap at ±180°), are left out; ``None`` with fewer than
+    :data:`MIN_WINDOWS` windows left (a robot that hardly turns).
+    """
+    width = max(round(rate), 1)
+    if yaw.size <= width:
+        return None
+    turned = np.cumsum(gyro_z) / rate
+    d_gyro = turned[width:] - turned[:-width]
+    d_yaw = yaw[width:] - yaw[:-width]
+    steps = np.abs(np.diff(yaw))
+    wraps = np.convolve(steps > DEGREES_JUMP, np.ones(width), mode="valid")[: d_yaw.size] > 0
+    ok = (np.abs(d_gyro) > MIN_TURN) & ~wraps & np.isfinite(d_yaw)
+    if ok.sum() < MIN_WINDOWS:
+        return None
+    return float(np.median(np.abs(d_yaw[ok]) / np.abs(d_gyro[ok])))
+
+
+def _check_time(time: np.ndarray, source: str, out: RangeCheck) -> float | None:
+    """The time column's sample rate (an error outside :data:`MIN_SAMPLE_RATE` to
+    :data:`MAX_SAMPLE_RATE`) and its gaps (a warning); the rate, or ``None``."""
+    steps = np.diff(time)
+    if steps.size == 0 or not np.all(steps > 0):
+        return None
+    step = float(np.median(steps))
+    rate = 1.0 / step
+    if not MIN_SAMPLE_RATE <= rate <= MAX_SAMPLE_RATE:
+        units = (("milliseconds", 1e3), ("microseconds", 1e6), ("nanoseconds", 1e9))
+        unit = next((u for u, f in units if MIN_SAMPLE_RATE <= rate * f <= MAX_SAMPLE_RATE), None)
+        hint = f"; it looks like {unit}" if unit is not None and rate < MIN_SAMPLE_RATE else ""
+        message = (
+            f"time: the median step {step:.6g} s ({rate:.6g} Hz) is outside the "
+            f"{MIN_SAMPLE_RATE:g} to {MAX_SAMPLE_RATE:g} Hz that robots record at{hint}; give "
+            "time in seconds"
+        )
+        out.errors.append(Issue(source, None, message, column="time"))
+        return None
+    gaps = np.flatnonzero(steps > GAP_STEPS * step)
+    if gaps.size:
+        message = (
+            f"time: gaps over {GAP_STEPS:g} time steps (the longest {float(steps[gaps].max()):.3g}"
+            f" s) before {rows_text(gaps + 1, time.size)}; the recording may join several "
+            "runs: split it at the gaps"
+        )
+        out.warnings.append(Issue(source, None, message, column="time", row=int(gaps[0]) + 1))
+    return rate
+
+
+def _check_yaw_against_gyro(table: pd.DataFrame, rate: float, source: str, out: RangeCheck) -> None:
+    """A yaw in degrees or a gyro in deg/s that no bound caught, told by
+    :func:`yaw_gyro_ratio`."""
+    if "yaw" not in table.columns or "gyro_z" not in table.columns:
+        return
+    yaw = table["yaw"].to_numpy(dtype=np.float64, na_value=np.nan)
+    if np.all(np.abs(yaw) <= math.pi + _ANGLE_EPS):
+        yaw = np.unwrap(yaw)
+    gyro_z = table["gyro_z"].to_numpy(dtype=np.float64, na_value=np.nan)
+    ratio = yaw_gyro_ratio(yaw, gyro_z, rate)
+    if ratio is None:
+        return
+    if ratio > UNIT_RATIO:
+        column = "yaw"
+        message = (
+            f"yaw turns {ratio:.3g}× faster than gyro_z integrates: yaw looks like degrees; "
+            "give angles in radians (degrees × π/180)"
+        )
+    elif ratio < 1.0 / UNIT_RATIO:
+        column = "gyro_z"
+        message = (
+            f"gyro_z integrates {1.0 / ratio:.3g}× faster than yaw turns: gyro_z looks like "
+            "degrees per second; give angular rates in rad/s (deg/s × π/180)"
+        )
+    else:
+        return
+    out.errors.append(Issue(source, None, message, column=column))
+
+
 def check_table(
     table: pd.DataFrame,
     *,
     source: str,
     descriptor: RobotDescriptor | None = None,
 ) -> RangeCheck:
-    """Range, degrees and spike checks of a canonical table's numeric columns.
+    """Range, degrees, spike and time checks of a canonical table's numeric columns.
 
     Parameters
     ----------
@@ -351,17 +527,21 @@ def check_table(
     source
         The file, the first part of every message.
     descriptor
-        The robot; without one only angles, yaw steps, pressure and spikes are checked.
+        The robot; without one the checks that need no robot (see the module docstring):
+        fin frequencies and angles, roll, pitch, yaw, pressure, rates against the table's own
+        fin frequency, spikes, yaw against gyro_z, the time column's rate and gaps.
 
     Returns
     -------
     RangeCheck
-        Errors (values no robot of this size makes, degrees, bar) and warnings (a few rows
-        beyond a soft bound, single-sample spikes), each naming the column, the first row and
-        the count.
+        Errors (values no robot of this size makes, degrees, deg/s, bar, time in ms) and
+        warnings (a few rows beyond a soft bound, single-sample spikes, gaps in time), each
+        naming the column, the first row and the count.
     """
     out = RangeCheck()
     bounds = column_bounds(descriptor)
+    if descriptor is None:
+        bounds |= _free_rate_bounds(table)
     for name in table.columns:
         name = str(name)
         values = table[name].to_numpy(dtype=np.float64, na_value=np.nan)
@@ -375,6 +555,8 @@ def check_table(
                 message = f"{name}: {why}: looks like degrees; give angles in radians"
                 out.errors.append(Issue(source, None, message, column=name))
         elif (bound := bound_of(name, bounds)) is not None:
+            if name == "pressure" and (guess := pressure_unit_guess(values)) is not None:
+                bound = replace(bound, fix=f"it looks like {guess}; {bound.fix}")
             check_column(name, values, bound, locate, out)
         if name in SPIKE_COLUMNS:
             spikes = spike_rows(values, angle=name in ("roll", "yaw"))
@@ -385,4 +567,9 @@ def check_table(
                     "source, or re-import the log (the importer drops spikes before resampling)"
                 )
                 out.warnings.append(locate(message, spikes))
+    if "time" in table.columns:
+        time = table["time"].to_numpy(dtype=np.float64, na_value=np.nan)
+        rate = _check_time(time, source, out)
+        if rate is not None and not {"yaw", "gyro_z"} & {i.column for i in out.errors}:
+            _check_yaw_against_gyro(table, rate, source, out)
     return out

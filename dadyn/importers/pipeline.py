@@ -22,6 +22,7 @@ from dadyn.data.labels import labels_from_poses
 from dadyn.data.ranges import (
     SPIKE_COLUMNS,
     SPIKE_Z,
+    UNIT_RATIO,
     Bound,
     RangeCheck,
     bound_of,
@@ -29,6 +30,7 @@ from dadyn.data.ranges import (
     column_bounds,
     rows_text,
     spike_rows,
+    yaw_gyro_ratio,
 )
 from dadyn.data.recording import Recording, RecordingMeta, Split
 from dadyn.data.schema import (
@@ -41,7 +43,7 @@ from dadyn.data.schema import (
     known_columns,
 )
 from dadyn.folder_robot import ROBOT_FILE, folder_robot, resolve_robot
-from dadyn.importers.checks import DEGREES_JUMP, degrees_problem, longest_run
+from dadyn.importers.checks import degrees_problem, longest_run
 from dadyn.importers.errors import Issue, MappingError, SourceError
 from dadyn.importers.mapping import AccelerationSpec, ImportMapping, SourceKind, load_mapping
 from dadyn.importers.report import ColumnReport, ImportReport, report_path
@@ -70,9 +72,6 @@ InputKind = str
 _WRAPPED = ("roll", "yaw")
 _CUT_WARN = 0.5
 _MIN_STUCK_SAMPLES = 10
-_MIN_TURN = 0.05
-_MIN_WINDOWS = 10
-_UNIT_RATIO = 10.0
 
 
 @dataclass(frozen=True)
@@ -185,32 +184,20 @@ def _check_signal(
 
 
 def _yaw_against_gyro(columns: dict[str, _Column], rate: float) -> Issue | None:
-    """Compare yaw's change over 1 s windows with the integral of gyro_z over them.
-
-    Yaw in degrees changes 57× faster than gyro_z integrates (a gyro in deg/s, 57× slower);
-    windows where the robot turns by less than 0.05 rad, or yaw wraps, are left out.
-    """
+    """Yaw in degrees or gyro_z in deg/s, told by :func:`dadyn.data.ranges.yaw_gyro_ratio`
+    on the resampled signals."""
     yaw, gz = columns.get("yaw"), columns.get("gyro_z")
     if yaw is None or gz is None or yaw.signal is None or gz.signal is None:
         return None
     if yaw.kind == "constant" or gz.kind == "constant":
         return None
-    width = max(round(rate), 1)
-    if yaw.values.size <= width:
+    ratio = yaw_gyro_ratio(yaw.values, gz.values, rate)
+    if ratio is None:
         return None
-    turned = np.cumsum(gz.values) / rate
-    d_gyro = turned[width:] - turned[:-width]
-    d_yaw = yaw.values[width:] - yaw.values[:-width]
-    steps = np.abs(np.diff(yaw.values))
-    wraps = np.convolve(steps > DEGREES_JUMP, np.ones(width), mode="valid")[: d_yaw.size] > 0
-    ok = (np.abs(d_gyro) > _MIN_TURN) & ~wraps & np.isfinite(d_yaw)
-    if ok.sum() < _MIN_WINDOWS:
-        return None
-    ratio = float(np.median(np.abs(d_yaw[ok]) / np.abs(d_gyro[ok])))
-    if ratio > _UNIT_RATIO:
+    if ratio > UNIT_RATIO:
         s, unit = yaw.signal, "deg"
         what = f"yaw turns {ratio:.3g}× faster than gyro_z integrates"
-    elif ratio < 1.0 / _UNIT_RATIO:
+    elif ratio < 1.0 / UNIT_RATIO:
         s, unit = gz.signal, "deg/s"
         what = f"gyro_z integrates {1.0 / ratio:.3g}× faster than yaw turns"
     else:

@@ -189,3 +189,111 @@ def test_simulated_recordings_pass_with_no_warning(
         found = check_table(rec.table, source=rec.recording_id, descriptor=descriptor)  # type: ignore[arg-type]
         assert (found.errors, found.warnings) == ([], [])
         assert isinstance(rec.table, pd.DataFrame)
+
+
+def _turning(n_rows: int = 1000) -> Recording:
+    """A recording that turns at up to 0.2 rad/s, with the yaw that gyro_z integrates to."""
+    rec = canonical_recording(n_rows=n_rows, robot="labbot")
+    t = rec.table["time"].to_numpy() - rec.table["time"].iloc[0]
+    rec.table["gyro_z"] = 0.2 * np.sin(0.5 * t)
+    rec.table["yaw"] = 0.4 * (1.0 - np.cos(0.5 * t))
+    rec.table["fin_freq"] = 2.0
+    return rec
+
+
+def test_without_a_descriptor_a_slow_gyro_in_deg_per_s_is_told_by_the_yaw() -> None:
+    """Below any bound (11.5 deg/s), a gyro in deg/s still integrates 57× faster than yaw."""
+    assert _issues(_turning(), None) == ([], [])
+    rec = _turning()
+    rec.table["gyro_z"] = np.degrees(rec.table["gyro_z"])
+    ratio = f"{180 / math.pi:.3g}"
+    assert _issues(rec, None) == (
+        [
+            f"{SRC}: column 'gyro_z': gyro_z integrates {ratio}× faster than yaw turns: gyro_z "
+            "looks like degrees per second; give angular rates in rad/s (deg/s × π/180)"
+        ],
+        [],
+    )
+    rec = _turning()
+    rec.table["yaw"] = np.degrees(rec.table["yaw"])
+    errors, _ = _issues(rec, None)
+    assert errors == [
+        f"{SRC}: column 'yaw': yaw turns {ratio}× faster than gyro_z integrates: yaw looks "
+        "like degrees; give angles in radians (degrees × π/180)"
+    ]
+
+
+def test_without_a_descriptor_rates_are_bounded_by_the_recordings_fin_frequency() -> None:
+    rec = _moving(canonical_recording(n_rows=500))
+    rec.table["fin_freq"] = 1.5
+    rec.table["gyro_z"] = np.degrees(rec.table["gyro_z"])
+    beyond = int((rec.table["gyro_z"].abs() > 3 * math.pi).sum())
+    errors, _ = _issues(rec, None)
+    assert len(errors) == 1
+    assert errors[0].startswith(f"{SRC}: column 'gyro_z', row ")
+    assert (
+        f"beyond 2π × 1.5 Hz, one turn per stroke at the recording's highest fin frequency in "
+        f"{beyond} of 500 rows" in errors[0]
+    )
+
+
+def test_without_a_descriptor_fin_frequencies_stay_below_20_hz() -> None:
+    """Found by tests/data/test_fuzz.py: a fin frequency of 9e15 Hz passed without a robot."""
+    rec = canonical_recording(n_fins=5)
+    rec.table.loc[20, "fin_freq"] = 2.0**53
+    errors, _ = _issues(rec, None)
+    assert errors == [
+        f"{SRC}: column 'fin_freq', row 20: fin_freq reaches 9.0072e+15, beyond 0 to 20 Hz (no "
+        "fin strokes faster) in 1 of 50 rows (rows 20); give fin frequencies in Hz (rad/s ÷ "
+        "2π), or describe the robot to check its own range"
+    ]
+
+
+@pytest.mark.parametrize(
+    ("pressure", "guess"),
+    [
+        (0.5, "a depth in metres, or a gauge pressure in bar"),
+        (1.1, "bar or psi (absolute), or a depth in metres"),
+        (35.0, "a depth in metres"),
+        (110.0, "kPa (absolute)"),
+        (1100.0, "kPa, or hPa or mbar (absolute)"),
+        (2.0e4, "hPa or mbar (absolute)"),
+        (3.0e4, "a gauge pressure in Pa (without the atmosphere's)"),
+    ],
+)
+def test_without_a_descriptor_pressure_says_what_unit_it_looks_like(
+    pressure: float, guess: str
+) -> None:
+    rec = canonical_recording(robot="labbot")
+    rec.table["pressure"] = pressure * (1.0 + 1e-3 * np.sin(rec.table["time"]))
+    errors, _ = _issues(rec, None)
+    assert len(errors) == 1 and errors[0].startswith(f"{SRC}: column 'pressure', row 0: ")
+    assert f"; it looks like {guess}; give absolute pressure in Pa (bar × 1e5," in errors[0]
+
+
+def test_time_in_milliseconds_is_refused_by_its_sample_rate() -> None:
+    rec = canonical_recording(robot="labbot")
+    rec.table["time"] = 1000.0 * rec.table["time"]
+    rec = Recording(rec.meta.model_copy(update={"sample_rate": 0.05}), rec.table)
+    assert _issues(rec, None) == (
+        [
+            f"{SRC}: column 'time': time: the median step 20 s (0.05 Hz) is outside the 1 to "
+            "10000 Hz that robots record at; it looks like milliseconds; give time in seconds"
+        ],
+        [],
+    )
+
+
+def test_gaps_in_time_are_a_warning() -> None:
+    rec = canonical_recording(robot="labbot")
+    time = rec.table["time"].to_numpy().copy()
+    time[30:] += 2.0
+    rec.table["time"] = time
+    assert _issues(rec, None) == (
+        [],
+        [
+            f"{SRC}: column 'time', row 30: time: gaps over 5 time steps (the longest 2.02 s) "
+            "before 1 of 50 rows (rows 30); the recording may join several runs: split it at "
+            "the gaps"
+        ],
+    )

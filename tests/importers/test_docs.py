@@ -45,3 +45,13 @@ def test_the_range_table_states_the_bounds_in_use() -> None:
     assert f"{ranges.FIN_TOLERANCE * 100:g} % of its width + {ranges.FIN_TOLERANCE_ABS:g}" in text
     assert f"more than {ranges.ERROR_FRACTION * 100:g} % of the rows" in text
     assert f"exceeds {ranges.HARD_FACTOR:g}× the bound" in text
+    assert f"0 to {ranges.MAX_FIN_FREQUENCY:g} Hz for frequencies" in text
+    assert (
+        f"(at least {ranges.MIN_RATE_FREQUENCY:g} Hz, at most {ranges.MAX_FIN_FREQUENCY:g}" in text
+    )
+    assert f"between 1/{ranges.UNIT_RATIO:g} and {ranges.UNIT_RATIO:g}" in text
+    assert (
+        f"less than {ranges.MIN_TURN:g} rad" in text and f"fewer than {ranges.MIN_WINDOWS}" in text
+    )
+    assert f"{ranges.MIN_SAMPLE_RATE:g} to {ranges.MAX_SAMPLE_RATE:,g} Hz".replace(",", " ") in text
+    assert f"no step over {ranges.GAP_STEPS:g} median steps" in text
