@@ -207,13 +207,23 @@ def _csv_shape(path: Path, table: pd.DataFrame) -> pd.DataFrame:
     return table
 
 
+def _index_as_columns(table: pd.DataFrame) -> pd.DataFrame:
+    """A Parquet table with a fresh ``RangeIndex``: an unnamed range index (pandas' default,
+    also after slicing) is dropped; any other index the file stores becomes its first
+    column(s), so that it is validated (an unknown ``frame`` column) rather than hidden."""
+    index = table.index
+    if isinstance(index, pd.RangeIndex) and index.name is None:
+        return table if index.start == 0 and index.step == 1 else table.reset_index(drop=True)
+    return table.reset_index()
+
+
 def _read_table(path: Path) -> pd.DataFrame:
     kind = _table_format(path)
     if not path.is_file():
         raise RecordingError(Issue(str(path), None, "file not found"))
     try:
         if kind == "parquet":
-            return pd.read_parquet(path, engine="pyarrow")
+            return _index_as_columns(pd.read_parquet(path, engine="pyarrow"))
         table = pd.read_csv(path, **_EXACT_CSV)
     except _READ_ERRORS as exc:
         raise RecordingError(

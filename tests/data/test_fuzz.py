@@ -5,15 +5,17 @@ Each example starts from a valid table (:func:`tests.data.factory.canonical_tabl
 sidecar and applies a few drawn mutations: columns dropped, added, renamed or duplicated, fin
 numbering gaps, both frequency forms or neither, NaN/±inf/huge cells, non-monotonic or repeated
 time, other dtypes (strings, bools, ints, complex, datetimes, categories, nullable), too few
-rows, values in other units, broken or mistyped sidecar fields. The profile is derandomized
-with no example database, so CI runs the same examples every time.
+rows, values in other units, broken or mistyped sidecar fields, CSV lines cut short or with a
+field too many, an index stored in a Parquet file. The profile is derandomized with no
+example database, so CI runs the same examples every time: ``make test-fast`` the first part
+of each count in :data:`TABLE_EXAMPLES` and :data:`FILE_EXAMPLES`, ``make test`` both parts
+(the second part marked slow).
 """
 
 from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,8 +39,10 @@ from dadyn_ucat import UCAT_DESCRIPTOR
 from .factory import canonical_table
 from .fuzzing import FUZZ, assert_located, same
 
-TABLE_EXAMPLES = int(os.environ.get("FUZZ_N", 1000))
-FILE_EXAMPLES = int(os.environ.get("FUZZ_N", 600))
+TABLE_EXAMPLES = (500, 1000)
+"""In-memory tables checked by ``make test-fast`` and, on top, by ``make test`` (slow)."""
+FILE_EXAMPLES = (300, 1000)
+"""Tables written and read back, fast and slow."""
 
 SRC = "fuzz/run1.csv"
 NEAR_NAMES = [
@@ -104,9 +108,10 @@ class Case:
     descriptor: RobotDescriptor | None
     suffix: str
     steps: list[str] = field(default_factory=list)
-    text_edit: str | None = None
-    """A change to the CSV text after writing: ``"crlf"`` and ``"blank"`` change no value, the
-    others (a line cut short, a field too many, a file cut mid-line) must be refused."""
+    file_edit: str | None = None
+    """A change to the file: to a CSV's text (``"crlf"`` and ``"blank"`` change no value; a
+    line cut short, a field too many, a file cut mid-line must be refused), or the index a
+    Parquet file stores (an offset range, a named range, ``time``, scattered integers)."""
     edit_line: int = 0
 
 
@@ -183,7 +188,9 @@ def _dtype(draw: st.DrawFn, table: pd.DataFrame, suffix: str, steps: list[str]) 
 
 
 def _time(draw: st.DrawFn, table: pd.DataFrame, steps: list[str]) -> pd.DataFrame:
-    if "time" not in table.columns or len(table) < 2 or table["time"].dtype.kind != "f":
+    if [str(c) for c in table.columns].count("time") != 1 or len(table) < 2:
+        return table
+    if table["time"].dtype.kind != "f":
         return table
     t = table["time"].to_numpy(dtype=np.float64, copy=True)
     how = draw(st.sampled_from(["swap", "repeat", "reverse", "ms", "jitter", "constant", "gap"]))
@@ -245,6 +252,7 @@ def _columns(draw: st.DrawFn, table: pd.DataFrame, steps: list[str]) -> pd.DataF
 SIDECAR_EDITS = ["value", "drop", "extra", "robot", "rate", "whole", "text", "dupkey"]
 TABLE_EDITS = ["cell", "dtype", "time", "columns", "scale", "rows"]
 TEXT_EDITS = ["crlf", "blank", "short", "long", "trailing", "cut"]
+INDEX_EDITS = ["offset", "frame", "time", "scattered"]
 
 
 def _sidecar(
@@ -325,14 +333,14 @@ def cases(draw: st.DrawFn) -> Case:
         "provenance": {"simulator_seed": 0},
     }
     case = Case(table, base, descriptor, suffix, [f"{n_rows} rows, {n_fins} fins, {rate:g} Hz"])
-    kinds = ["none", *TABLE_EDITS, *SIDECAR_EDITS] + (TEXT_EDITS if suffix == ".csv" else [])
-    how = draw(st.sampled_from(kinds))
+    file_edits = TEXT_EDITS if suffix == ".csv" else INDEX_EDITS
+    how = draw(st.sampled_from(["none", *TABLE_EDITS, *SIDECAR_EDITS, *file_edits]))
     if how in SIDECAR_EDITS:
         case.sidecar = _sidecar(draw, how, base, case.steps)
-    elif how in TEXT_EDITS:
-        case.text_edit = how
+    elif how in file_edits:
+        case.file_edit = how
         case.edit_line = draw(st.integers(1, 100))
-        case.steps.append(f"csv text {how} at line {case.edit_line}")
+        case.steps.append(f"file {how} at line {case.edit_line}")
     else:
         table = _table_edit(draw, how, table, case)
     for _ in range(draw(st.sampled_from([0, 0, 0, 1, 2, 3]))):
@@ -352,9 +360,7 @@ def _assert_issues(issues: list[Issue], source: str) -> None:
         assert_located([str(i) for i in issues], (source,))
 
 
-@settings(FUZZ, max_examples=TABLE_EXAMPLES)
-@given(case=cases())
-def test_validation_locates_every_problem_and_changes_nothing(case: Case) -> None:
+def _check_validation(case: Case) -> None:
     """``validate_table`` and ``check_table`` return located one-line issues for any table
     (they never raise) and leave the table as it was."""
     before = case.table.copy(deep=True)
@@ -373,18 +379,35 @@ def test_validation_locates_every_problem_and_changes_nothing(case: Case) -> Non
     pd.testing.assert_frame_equal(case.table, before, check_exact=True)
 
 
-def _write(case: Case, path: Path) -> bool:
-    """Write the case's files as a lab would (no validation); ``False`` if the table cannot
-    be written in that format at all (nothing to read back)."""
+@settings(FUZZ, max_examples=TABLE_EXAMPLES[0])
+@given(case=cases())
+def test_validation_locates_every_problem_and_changes_nothing(case: Case) -> None:
+    _check_validation(case)
+
+
+@pytest.mark.slow
+@settings(FUZZ, max_examples=TABLE_EXAMPLES[1])
+@given(case=cases())
+def test_validation_of_more_tables(case: Case) -> None:
+    _check_validation(case)
+
+
+def _write(case: Case, path: Path) -> pd.DataFrame | None:
+    """Write the case's files as a lab would (no validation); the table that a reader must
+    give back (``None`` if the table cannot be written in that format at all)."""
+    expected = case.table
     if case.suffix == ".csv":
         case.table.to_csv(path, index=False)
+        if case.file_edit is not None:
+            _edit_text(path, case.file_edit, case.edit_line)
     else:
+        written = _indexed(case.table, case.file_edit)
+        if case.file_edit in ("frame", "time", "scattered") and written is not case.table:
+            expected = written.reset_index()
         try:
-            case.table.to_parquet(path, index=False, engine="pyarrow")
+            written.to_parquet(path, index=None if case.file_edit else False, engine="pyarrow")
         except (pa.ArrowException, ValueError, TypeError):
-            return False
-    if case.text_edit is not None:
-        _edit_text(path, case.text_edit, case.edit_line)
+            return None
     side = sidecar_path(path)
     if isinstance(case.sidecar, dict):
         side.write_text(json.dumps(case.sidecar), encoding="utf-8")
@@ -392,7 +415,21 @@ def _write(case: Case, path: Path) -> bool:
         side.write_bytes(case.sidecar)
     elif isinstance(case.sidecar, str):
         side.write_text(case.sidecar, encoding="utf-8")
-    return True
+    return expected
+
+
+def _indexed(table: pd.DataFrame, edit: str | None) -> pd.DataFrame:
+    """The table with the index a Parquet file is to store."""
+    n = len(table)
+    if edit == "offset":
+        return table.set_axis(pd.RangeIndex(10, 10 + n), axis=0)
+    if edit == "frame":
+        return table.set_axis(pd.RangeIndex(n, name="frame"), axis=0)
+    if edit == "scattered":
+        return table.set_axis(pd.Index(3 * np.arange(n) + 1), axis=0)
+    if edit == "time" and [str(c) for c in table.columns].count("time") == 1:
+        return table.set_index("time")
+    return table
 
 
 def _edit_text(path: Path, edit: str, at: int) -> None:
@@ -416,31 +453,30 @@ def _edit_text(path: Path, edit: str, at: int) -> None:
 
 
 def _expected(column: pd.Series, suffix: str) -> np.ndarray:
-    """The values a reader must give back for a written column."""
-    if suffix == ".parquet":
-        return column.to_numpy(dtype=np.float64, na_value=np.nan)
-    return pd.to_numeric(column).to_numpy(dtype=np.float64, na_value=np.nan)
+    """The values a reader must give back for a written column (a CSV holds text: the
+    numbers that the strings of a text column spell)."""
+    if suffix == ".csv" and not pd.api.types.is_numeric_dtype(column.dtype):
+        return np.array([float(v) for v in column], dtype=np.float64)
+    return column.to_numpy(dtype=np.float64, na_value=np.nan)
 
 
-def _assert_read_as_written(case: Case, back: pd.DataFrame) -> None:
-    assert [str(c) for c in back.columns] == [str(c) for c in case.table.columns]
-    assert len(back) == len(case.table)
+def _assert_read_as_written(case: Case, expected: pd.DataFrame, back: pd.DataFrame) -> None:
+    assert [str(c) for c in back.columns] == [str(c) for c in expected.columns], case.steps
+    assert len(back) == len(expected)
+    assert isinstance(back.index, pd.RangeIndex) and back.index.start == 0
     for i, name in enumerate(back.columns):
         got = back.iloc[:, i].to_numpy(dtype=np.float64, na_value=np.nan)
-        want = _expected(case.table.iloc[:, i], case.suffix)
+        want = _expected(expected.iloc[:, i], case.suffix)
         assert np.array_equal(got, want, equal_nan=True), name
         assert np.array_equal(np.signbit(got), np.signbit(want)), name
 
 
-@settings(FUZZ, max_examples=FILE_EXAMPLES)
-@given(case=cases())
-def test_reading_accepts_as_written_or_refuses_with_located_lines(
-    case: Case, tmp_path_factory: pytest.TempPathFactory
-) -> None:
+def _check_reading(case: Case, folder: Path) -> None:
     """``read_recording`` gives back exactly what was written, or raises a
     :class:`~dadyn.errors.DadynError` whose every line names the table or its sidecar."""
-    path = tmp_path_factory.mktemp("fuzz") / f"run1{case.suffix}"
-    if not _write(case, path):
+    path = folder / f"run1{case.suffix}"
+    expected = _write(case, path)
+    if expected is None:
         return
     warnings: list[Issue] = []
     try:
@@ -451,9 +487,24 @@ def test_reading_accepts_as_written_or_refuses_with_located_lines(
         assert_located(lines, (str(path), str(sidecar_path(path))))
         return
     assert isinstance(case.sidecar, dict), case.steps
-    assert case.text_edit in (None, "crlf", "blank"), case.steps
+    assert case.file_edit in (None, "crlf", "blank", "offset", "time"), case.steps
     assert same(rec.meta.model_dump(), {"split": None, "provenance": {}} | case.sidecar)
-    _assert_read_as_written(case, rec.table)
+    _assert_read_as_written(case, expected, rec.table)
     assert all(column_role(str(c)) is not None for c in rec.table.columns)
     if warnings:
         assert_located([str(w) for w in warnings], (str(path),))
+
+
+@settings(FUZZ, max_examples=FILE_EXAMPLES[0])
+@given(case=cases())
+def test_reading_accepts_as_written_or_refuses_with_located_lines(
+    case: Case, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    _check_reading(case, tmp_path_factory.mktemp("fuzz"))
+
+
+@pytest.mark.slow
+@settings(FUZZ, max_examples=FILE_EXAMPLES[1])
+@given(case=cases())
+def test_reading_more_tables(case: Case, tmp_path_factory: pytest.TempPathFactory) -> None:
+    _check_reading(case, tmp_path_factory.mktemp("fuzz"))

@@ -288,6 +288,23 @@ def test_a_csv_with_only_a_header_says_no_rows_once(tmp_path: Path) -> None:
     assert refusal(path) == f"{path}: the table has no rows"
 
 
+def test_the_index_a_parquet_file_stores_is_a_column_or_dropped(tmp_path: Path) -> None:
+    """Found by tests/data/test_fuzz.py: a stored index ('frame') vanished from the columns,
+    and a sliced frame's index came back as RangeIndex(10, 60), not 0..n."""
+    rec = canonical_recording()
+    path = write_recording(rec, tmp_path / "r.parquet")
+    rec.table.set_axis(pd.RangeIndex(10, 60), axis=0).to_parquet(path)
+    back = read_recording(path).table
+    assert back.index.equals(pd.RangeIndex(50))
+    pd.testing.assert_frame_equal(back, rec.table, check_exact=True)
+    rec.table.set_axis(pd.RangeIndex(50, name="frame"), axis=0).to_parquet(path)
+    assert refusal(path) == f"{path}: column 'frame': unknown column"
+    rec.table.set_index("time").to_parquet(path)
+    back = read_recording(path).table
+    assert list(back.columns) == list(rec.table.columns)
+    pd.testing.assert_frame_equal(back, rec.table, check_exact=True)
+
+
 def _csv_lines(tmp_path: Path) -> tuple[Path, list[str]]:
     path = write_recording(canonical_recording(n_rows=20), tmp_path / "r.csv")
     return path, path.read_text().splitlines()

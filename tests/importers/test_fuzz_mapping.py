@@ -13,7 +13,6 @@ from __future__ import annotations
 import datetime as dt
 import json
 import math
-import os
 import tomllib
 from typing import Any
 
@@ -30,8 +29,10 @@ from dadyn.importers.mapping import ImportMapping, SourceKind, parse_mapping
 from tests.data.fuzzing import FUZZ, assert_located, same
 from tests.importers.factory import BAG_MAPPING, LAB_MAPPING, lab_log
 
-MAPPING_EXAMPLES = int(os.environ.get("FUZZ_N", 1000))
-IMPORT_EXAMPLES = int(os.environ.get("FUZZ_N", 150))
+MAPPING_EXAMPLES = (500, 1000)
+"""Mappings parsed by ``make test-fast`` and, on top, by ``make test`` (slow)."""
+IMPORT_EXAMPLES = 150
+"""Imports of a changed log with a changed mapping (slow)."""
 SOURCE = "maps/lab.toml"
 BASES: dict[SourceKind, dict[str, Any]] = {
     "tabular": tomllib.loads(LAB_MAPPING),
@@ -170,11 +171,7 @@ def _given(data: Any, model: Any) -> bool:
     return same(data, model)
 
 
-@settings(FUZZ, max_examples=MAPPING_EXAMPLES)
-@given(drawn=mappings(), check=st.sampled_from([True, True, True, False]))
-def test_a_mapping_is_parsed_as_written_or_refused_with_located_lines(
-    drawn: tuple[SourceKind, dict[str, Any], list[str]], check: bool
-) -> None:
+def _check_mapping(drawn: tuple[SourceKind, dict[str, Any], list[str]], check: bool) -> None:
     """``parse_mapping`` keeps every value as written (no ``true`` read as 1.0, no ``"50"``
     as 50), or raises a :class:`~dadyn.errors.DadynError` whose lines name the mapping."""
     kind, data, steps = drawn
@@ -195,6 +192,25 @@ def test_a_mapping_is_parsed_as_written_or_refused_with_located_lines(
     if kind == "rosbag" and check:
         written.get("rosbag", {}).pop("types", None)
     assert _given(written, mapping.model_dump(by_alias=True)), steps
+
+
+CHECKS = st.sampled_from([True, True, True, False])
+"""Whether a mapping is checked for its kind of import (else for its structure only)."""
+
+
+@settings(FUZZ, max_examples=MAPPING_EXAMPLES[0])
+@given(drawn=mappings(), check=CHECKS)
+def test_a_mapping_is_parsed_as_written_or_refused_with_located_lines(
+    drawn: tuple[SourceKind, dict[str, Any], list[str]], check: bool
+) -> None:
+    _check_mapping(drawn, check)
+
+
+@pytest.mark.slow
+@settings(FUZZ, max_examples=MAPPING_EXAMPLES[1])
+@given(drawn=mappings(), check=CHECKS)
+def test_more_mappings(drawn: tuple[SourceKind, dict[str, Any], list[str]], check: bool) -> None:
+    _check_mapping(drawn, check)
 
 
 def _log_edit(draw: st.DrawFn, log: pd.DataFrame, steps: list[str]) -> pd.DataFrame:
