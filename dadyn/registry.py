@@ -29,6 +29,7 @@ GROUPS: dict[str, tuple[str, str]] = {
     "encoders": ("dadyn.encoders", "dadyn.models.encoder:Encoder"),
     "aligners": ("dadyn.aligners", "dadyn.models.aligner:Aligner"),
     "probes": ("dadyn.probes", "dadyn.models.probe:Probe"),
+    "scalers": ("dadyn.scalers", "dadyn.data.scaler:Scaler"),
 }
 """Registry name → (entry-point group, interface every plugin of the group derives from)."""
 
@@ -302,12 +303,14 @@ robots = Registry("robots")
 encoders = Registry("encoders")
 aligners = Registry("aligners")
 probes = Registry("probes")
+scalers = Registry("scalers")
 
 REGISTRIES: dict[str, Registry] = {
     "robots": robots,
     "encoders": encoders,
     "aligners": aligners,
     "probes": probes,
+    "scalers": scalers,
 }
 
 

@@ -37,7 +37,7 @@ def test_plugins_list_unknown_group() -> None:
     res = invoke("plugins", "list", "robts")
     assert res.exit_code == 1
     assert res.stderr.strip() == (
-        "error: unknown plugin group 'robts'; groups: robots, encoders, aligners, probes. "
+        "error: unknown plugin group 'robts'; groups: robots, encoders, aligners, probes, scalers. "
         "Did you mean 'robots'?"
     )
 

@@ -9,7 +9,15 @@ import typer
 
 from dadyn.cli.console import console
 from dadyn.cli.errors import CliError
-from dadyn.cli.run import CacheOpt, ConfigOpt, EpochsOpt, QuietOpt, SourceOpt, TargetOpt
+from dadyn.cli.run import (
+    CacheOpt,
+    ConfigOpt,
+    EpochsOpt,
+    QuietOpt,
+    ScalerOpt,
+    SourceOpt,
+    TargetOpt,
+)
 
 
 def _minutes(text: str) -> list[float]:
@@ -31,6 +39,7 @@ def curve(
     seeds: Annotated[int, typer.Option(help="Seeds per budget (0, 1, …).")] = 3,
     rows: Annotated[str, typer.Option(help="Rows: paper, few-shot or all.")] = "all",
     epochs: EpochsOpt = None,
+    scaler: ScalerOpt = None,
     out: Annotated[
         Path | None, typer.Option(help="Curve folder (default runs/curve-<robots>).")
     ] = None,
@@ -56,7 +65,13 @@ def curve(
         raise CliError(f"--seeds must be at least 1, got {seeds}")
     if workers < 1:
         raise CliError(f"--workers must be at least 1, got {workers}")
-    flags = {"source.name": source, "target.name": target, "train.epochs": epochs, "rows": rows}
+    flags = {
+        "source.name": source,
+        "target.name": target,
+        "scaler.name": scaler,
+        "train.epochs": epochs,
+        "rows": rows,
+    }
     base = experiment_config(config, flags, override or [], cache_dir=cache_dir)
     cells = plan_curve(base, _minutes(minutes), seeds)
     folder = out or Path("runs") / f"curve-{base.source.name}-to-{base.target.name}"

@@ -29,6 +29,9 @@ CacheOpt = Annotated[
 QuietOpt = Annotated[bool, typer.Option(help="No progress bars.")]
 SourceOpt = Annotated[str | None, typer.Option(help="Source robot (default ucat).")]
 TargetOpt = Annotated[str | None, typer.Option(help="Target robot (default microcat).")]
+ScalerOpt = Annotated[
+    str | None, typer.Option(help="Scaler plugin (default zscore; similarity: dimensionless).")
+]
 EpochsOpt = Annotated[int | None, typer.Option(help="Training epochs (default 50).")]
 
 
@@ -98,6 +101,7 @@ def run(
         typer.Option(help="Encoder plugin of the baselines (default: the paper's CNN)."),
     ] = None,
     probe: Annotated[str | None, typer.Option(help="Probe plugin (default linear).")] = None,
+    scaler: ScalerOpt = None,
     epochs: EpochsOpt = None,
     seed: Annotated[int | None, typer.Option(help="Seed of the run (default 0).")] = None,
     target_minutes: Annotated[
@@ -136,6 +140,7 @@ def run(
         "encoder.name": encoder,
         "baseline_encoder.name": baseline_encoder,
         "probe.name": probe,
+        "scaler.name": scaler,
         "train.epochs": epochs,
         "seed": seed,
         "target_labels.minutes": target_minutes,

@@ -75,7 +75,7 @@ _WORKER_DATA: dict[str, TransferDataset] = {}
 
 def _data_key(config: ExperimentConfig) -> str:
     dump = config.model_dump(mode="json")
-    return json.dumps({k: dump[k] for k in ("source", "target", "window", "scaling")})
+    return json.dumps({k: dump[k] for k in ("source", "target", "window", "scaler")})
 
 
 def _run_cell(

@@ -1,41 +1,37 @@
 """The transfer dataset: both robots' recordings split, scaled and cut into windows.
 
 Splits follow the recordings' split hints, never single windows (windows of one run overlap).
-Scaling is fitted on training recordings only, **per robot** by default: each robot's features
-are standardised by its own training statistics, so that a 2 cm/s and a 20 cm/s robot, or a
-1 m and a 3 m depth, meet the encoder on one scale and the latent alignment is left with the
-dynamics, not with units. ``scaling="pooled"`` fits one scaler on both robots' training data.
+A scaler plugin (:mod:`dadyn.data.scaler`, by default ``zscore``: each robot standardised by
+its own training statistics) is fitted on the training recordings' features only and gives
+each robot its feature map and label divisor.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
-from sklearn.preprocessing import StandardScaler
 
 from dadyn.data.features import action_slice, feature_names, features, labels
-from dadyn.data.label_scale import fin_tip_scale
 from dadyn.data.recording import Recording, Split
+from dadyn.data.scaler import Scaler, ScalerInput, Scaling
 from dadyn.data.schema import count_fins
 from dadyn.data.windows import WindowConfig, WindowSet, make_window_set
+from dadyn.robot import RobotDescriptor
 
 SPLITS: tuple[Split, ...] = ("train", "val", "test")
 
 
 @dataclass
 class DomainData:
-    """One robot's windows per split and the scaler fitted on its training recordings."""
+    """One robot's windows per split (features scaled) and its fitted scaling, whose label
+    divisor the heads' labels are divided by."""
 
     robot: str
     domain: int
     splits: dict[str, WindowSet]
-    scaler: StandardScaler
+    scaling: Scaling
     feature_names: list[str]
-    fin_tip_scale: np.ndarray | None = None
-    """(u_ref, u_ref, w_ref) from the training commands (:mod:`dadyn.data.label_scale`), when
-    the robot's fin length was given."""
 
 
 @dataclass
@@ -45,6 +41,8 @@ class TransferDataset:
     source: DomainData
     target: DomainData
     window: WindowConfig
+    scaler: str = "zscore"
+    """The scaler plugin that fitted both robots' scalings."""
 
     @property
     def n_features(self) -> int:
@@ -70,20 +68,51 @@ def _by_split(recordings: list[Recording], robot: str) -> dict[str, list[Recordi
     return out
 
 
+def _scalings(
+    scaler: Scaler | str,
+    feats: dict[int, dict[str, list[np.ndarray]]],
+    groups: dict[int, dict[str, list[Recording]]],
+    names: dict[int, str],
+    f_names: list[str],
+    descriptors: tuple[RobotDescriptor, RobotDescriptor] | None,
+) -> tuple[str, dict[int, Scaling]]:
+    if isinstance(scaler, str):
+        from dadyn.registry import registry
+
+        scaler = registry("scalers").create(scaler)
+    inputs = [
+        ScalerInput(
+            names[d],
+            tuple(f_names),
+            {r.recording_id: x for r, x in zip(groups[d]["train"], feats[d]["train"], strict=True)},
+            None if descriptors is None else descriptors[d],
+        )
+        for d in (0, 1)
+    ]
+    src, tgt = scaler.fit(inputs[0], inputs[1])
+    for d, fitted in enumerate((src, tgt)):
+        if fitted.n_features != len(f_names):
+            raise ValueError(
+                f"scaler {scaler.name!r} gave robot {names[d]!r} a scaling of "
+                f"{fitted.n_features} features, expected {len(f_names)}"
+            )
+    return scaler.name, {0: src, 1: tgt}
+
+
 def build_dataset(
     source: list[Recording],
     target: list[Recording],
     *,
     window: WindowConfig | None = None,
-    scaling: Literal["per-robot", "pooled"] = "per-robot",
+    scaler: Scaler | str = "zscore",
     source_name: str = "source",
     target_name: str = "target",
-    fin_lengths: tuple[float, float] | None = None,
+    descriptors: tuple[RobotDescriptor, RobotDescriptor] | None = None,
 ) -> TransferDataset:
-    """Split, scale (fitted on training recordings only) and window both robots' recordings.
+    """Split, scale (a ``scaler`` plugin or its name, fitted on the training recordings'
+    features only) and window both robots' recordings.
 
-    With ``fin_lengths`` (source, target), each robot also gets its fin-tip label scale from
-    its training recordings' commands.
+    ``descriptors`` (source, target) are handed to the scaler (``similarity`` needs them).
     """
     window = window or WindowConfig()
     groups = {0: _by_split(source, source_name), 1: _by_split(target, target_name)}
@@ -110,20 +139,13 @@ def build_dataset(
             "Map them onto one fin layout first."
         )
     feats = {d: {s: [features(r.table) for r in g[s]] for s in SPLITS} for d, g in groups.items()}
-    scalers: dict[int, StandardScaler] = {}
-    if scaling == "pooled":
-        pooled = StandardScaler().fit(np.concatenate(feats[0]["train"] + feats[1]["train"]))
-        scalers = {0: pooled, 1: pooled}
-    elif scaling == "per-robot":
-        scalers = {d: StandardScaler().fit(np.concatenate(feats[d]["train"])) for d in (0, 1)}
-    else:
-        raise ValueError(f"scaling must be 'per-robot' or 'pooled', got {scaling!r}")
+    scaler_name, scalings = _scalings(scaler, feats, groups, names, f_src, descriptors)
     acts = action_slice(n_src)
     domains: dict[int, DomainData] = {}
     for d in (0, 1):
         splits = {
             s: make_window_set(
-                [scalers[d].transform(f).astype(np.float32) for f in feats[d][s]],
+                [scalings[d].features(f).astype(np.float32) for f in feats[d][s]],
                 [labels(r.table) for r in groups[d][s]],
                 [r.recording_id for r in groups[d][s]],
                 action_columns=acts,
@@ -133,10 +155,5 @@ def build_dataset(
             )
             for s in SPLITS
         }
-        tip = (
-            fin_tip_scale(names[d], fin_lengths[d], groups[d]["train"])
-            if fin_lengths is not None
-            else None
-        )
-        domains[d] = DomainData(names[d], d, splits, scalers[d], f_src, tip)
-    return TransferDataset(domains[0], domains[1], window)
+        domains[d] = DomainData(names[d], d, splits, scalings[d], f_src)
+    return TransferDataset(domains[0], domains[1], window, scaler_name)

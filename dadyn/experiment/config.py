@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from dadyn.data.windows import WindowConfig
 from dadyn.folder_robot import validate_robot_params
@@ -61,21 +61,47 @@ class ExperimentConfig(BaseModel):
     aligner: Component = Component(name="mmd")
     probe: Component = Component(name="linear")
     window: WindowConfig = WindowConfig()
-    scaling: Literal["per-robot", "pooled"] = "per-robot"
+    scaler: Component = Field(
+        default=Component(name="zscore"),
+        description="what the models see of each robot's features and labels (a "
+        "dadyn.scalers plugin): by default each robot standardised by its own statistics",
+    )
     train: TrainConfig = TrainConfig()
     hidden: int = Field(default=128, gt=0, description="decoder and dynamics-head width")
-    label_scale: Literal["si", "fin-tip"] = Field(
-        default="si",
-        description="labels the heads learn: 'si' (m/s, rad/s, as the paper) or 'fin-tip': "
-        "each robot's velocities over its own fin-tip speed and 2πf "
-        "(dadyn.data.label_scale), rescaled for the target from its commands alone",
-    )
     target_labels: TargetLabels = TargetLabels()
     rows: RowSet = Field(
         default="paper",
         description="the table's rows: 'paper' (Table I), 'few-shot' or 'all' (both)",
     )
     seed: int = Field(default=0, ge=0)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _legacy_scaling(cls, data: Any) -> Any:
+        """Read the configs of runs written before the scaler component (``scaling``,
+        ``label_scale``); a config that gives both forms is refused."""
+        if not isinstance(data, dict) or not _LEGACY.keys() & data.keys():
+            return data
+        if "scaler" in data:
+            raise ValueError(
+                "'scaling' and 'label_scale' were replaced by the scaler component: drop them "
+                "and give --scaler (or scaler.name): pooled for scaling=pooled, similarity with "
+                "scaler.params.standardise=per-robot for label_scale=fin-tip"
+            )
+        data = dict(data)
+        old = tuple(data.pop(k, default) for k, default in _LEGACY.items())
+        if old not in _LEGACY_SCALERS:
+            raise ValueError(f"scaling={old[0]!r} with label_scale={old[1]!r} has no scaler")
+        data["scaler"] = _LEGACY_SCALERS[old]
+        return data
+
+
+_LEGACY = {"scaling": "per-robot", "label_scale": "si"}
+_LEGACY_SCALERS: dict[tuple[object, object], dict[str, Any]] = {
+    ("per-robot", "si"): {"name": "zscore"},
+    ("pooled", "si"): {"name": "pooled"},
+    ("per-robot", "fin-tip"): {"name": "similarity", "params": {"standardise": "per-robot"}},
+}
 
 
 _GROUPS = {
@@ -85,6 +111,7 @@ _GROUPS = {
     "baseline_encoder": "encoders",
     "aligner": "aligners",
     "probe": "probes",
+    "scaler": "scalers",
 }
 _SHARED_GROUP = {"baseline_encoder"}
 """Components whose unknown-plugin error is prefixed with their key: they share a group with

@@ -16,9 +16,10 @@ from dadyn.data.windows import WindowSet
 from dadyn.evaluate import average_over_recordings, evaluate_recordings
 from dadyn.experiment.budget import apply_label_budget
 from dadyn.experiment.config import ExperimentConfig, resolve_config
-from dadyn.experiment.context import ALIGNER, AUTOENCODER, RowContext
+from dadyn.experiment.context import ALIGNER, AUTOENCODER, Domain, RowContext
 from dadyn.experiment.rows import ROW_SETS, FittedRow, RowSpec
 from dadyn.progress import NullReporter, Reporter
+from dadyn.registry import registry
 from dadyn.train import History, encode
 
 
@@ -105,28 +106,32 @@ def load_dataset(config: ExperimentConfig) -> TransferDataset:
         source_robot=src,
         target_robot=tgt,
     )
+    scaler = registry("scalers").create(config.scaler.name, config.scaler.params)
     return build_dataset(
         src_recs,
         tgt_recs,
         window=config.window,
-        scaling=config.scaling,
+        scaler=scaler,
         source_name=src_name,
         target_name=tgt_name,
-        fin_lengths=(src.descriptor().mean_fin_length, tgt.descriptor().mean_fin_length),
+        descriptors=(src.descriptor(), tgt.descriptor()),
     )
 
 
-def label_scales(config: ExperimentConfig, data: TransferDataset) -> tuple[np.ndarray, np.ndarray]:
-    """The (source, target) label divisors the heads train with (ones for SI labels)."""
-    if config.label_scale == "si":
-        return np.ones(3, np.float32), np.ones(3, np.float32)
-    scales = (data.source.fin_tip_scale, data.target.fin_tip_scale)
-    if scales[0] is None or scales[1] is None:
-        raise ValueError(
-            "label_scale='fin-tip' needs both robots' fin lengths: build the dataset with "
-            "build_dataset(..., fin_lengths=(source, target))"
-        )
-    return scales[0], scales[1]
+def label_scales(data: TransferDataset) -> dict[Domain, np.ndarray]:
+    """The source's and the target's label divisors (ones for SI labels), from their
+    scalings: heads learn labels divided by their robot's, predictions are multiplied back
+    by the target's."""
+    return {"source": data.source.scaling.label_scale, "target": data.target.scaling.label_scale}
+
+
+def scaling_summary(config: ExperimentConfig, data: TransferDataset) -> dict[str, Any]:
+    """The scaler and both robots' fitted scalings, as written to ``results.json``."""
+    return {
+        "scaler": config.scaler.model_dump(mode="json"),
+        "source": data.source.scaling.to_dict(),
+        "target": data.target.scaling.to_dict(),
+    }
 
 
 def _check_rows(rows: Sequence[RowSpec]) -> None:
@@ -188,14 +193,16 @@ def run_experiment(
     seed_everything(config.seed)
     if data is None:
         data = load_dataset(config)
+    elif data.scaler != config.scaler.name:
+        raise ValueError(
+            f"the dataset was scaled by {data.scaler!r} but the config names scaler "
+            f"{config.scaler.name!r}: build it with load_dataset(config)"
+        )
     data, budget = apply_label_budget(config, data)
     test = data.target.splits["test"]
-    scale_src, scale_tgt = label_scales(config, data)
+    scales = label_scales(data)
     ctx = RowContext(
-        config=config,
-        data=data,
-        reporter=reporter or NullReporter(),
-        label_scales={"source": scale_src, "target": scale_tgt},
+        config=config, data=data, reporter=reporter or NullReporter(), label_scales=scales
     )
     res = Results(config, pd.DataFrame(), pd.DataFrame(), {}, {}, {})
     skipped = {spec.name: why for spec in rows if (why := spec.missing(ctx)) is not None}
@@ -205,7 +212,7 @@ def run_experiment(
             "no row can be fitted under the label budget: "
             + "; ".join(f"{name}: {why}" for name, why in skipped.items())
         )
-    scores = [_add_row(res, spec.name, spec.fit(ctx), test, scale_tgt) for spec in fitted]
+    scores = [_add_row(res, spec.name, spec.fit(ctx), test, scales["target"]) for spec in fitted]
     if ctx.trained is not None:
         res.histories[AUTOENCODER] = ctx.trained.history
         res.weights[AUTOENCODER] = ctx.trained.model.state_dict()
@@ -214,11 +221,7 @@ def run_experiment(
     res.table = average_over_recordings(res.per_recording)
     res.dataset_summary = {
         **_summary(data),
-        "label_scale": {
-            "kind": config.label_scale,
-            "source": scale_src.tolist(),
-            "target": scale_tgt.tolist(),
-        },
+        "scaling": scaling_summary(config, data),
         "label_budget": budget,
         "skipped_rows": skipped,
     }

@@ -47,7 +47,11 @@ class ExportMeta(BaseModel):
     window_length: int = Field(gt=1, description="samples per input window")
     output_columns: list[str] = list(OUTPUT_COLUMNS)
     output_units: list[str] = list(OUTPUT_UNITS)
-    label_scale: Literal["si", "fin-tip"]
+    scaler: str = Field(description="the run's scaler plugin, e.g. 'zscore'")
+    label_scale: tuple[float, float, float] = Field(
+        description="the target's label divisor: the graph's head output × this = SI (ones: SI "
+        "labels); already applied inside the graph"
+    )
     run_config_hash: str
     dadyn_version: str
     opset: int | None = None

@@ -1,12 +1,12 @@
 """A run folder's row, rebuilt as one :class:`~dadyn.export.graph.RawWindowModel`.
 
-A run folder keeps the trained networks (``weights.pt``) and the resolved config
-(``manifest.json``), but not what was fitted in closed form from the data: the feature scaling
-(fitted on training recordings only), a probe's ridge coefficients, a baseline's label
-standardisation. Those are fitted again here from the same recordings with the same code
-paths (:func:`dadyn.experiment.load_dataset`, the row's own fit), which are deterministic, so
-the rebuilt model predicts what the run predicted (``predictions.npz``; the export tests
-check it).
+A run folder keeps the trained networks (``weights.pt``), the resolved config
+(``manifest.json``) and both robots' fitted scalings (``results.json``), but not a probe's
+ridge coefficients or a baseline's label standardisation. Those are fitted again here from the
+same recordings with the same code paths (:func:`dadyn.experiment.load_dataset`, the row's own
+fit), which are deterministic, so the rebuilt model predicts what the run predicted
+(``predictions.npz``; the export tests check it). The scalings fitted again must equal the
+saved ones bit for bit, or the recordings have changed since the run and the export stops.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import torch
 from sklearn.pipeline import Pipeline
 
 from dadyn.data.dataset import TransferDataset
+from dadyn.data.scaler import Scaling
 from dadyn.experiment import (
     AUTOENCODER,
     PAPER_ROWS,
@@ -92,8 +93,24 @@ def _spec(name: str) -> ProbeRow | SupervisedRow:
 
 
 def _context(config: ExperimentConfig, data: TransferDataset) -> RowContext:
-    src, tgt = label_scales(config, data)
-    return RowContext(config, data, NullReporter(), {"source": src, "target": tgt})
+    return RowContext(config, data, NullReporter(), label_scales(data))
+
+
+def _check_scalings(run_dir: Path, data: TransferDataset) -> None:
+    """The scalings fitted again equal those the run saved (runs older than the scaler
+    component saved none, and are taken as they are)."""
+    path = run_dir / "results.json"
+    try:
+        saved = json.loads(path.read_text(encoding="utf-8"))["dataset"]["scaling"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return
+    for key, dom in (("source", data.source), ("target", data.target)):
+        if not Scaling.from_dict(saved[key]).equals(dom.scaling):
+            raise ExportError(
+                f"{path}: the {key} robot {dom.robot!r}'s scaling saved by the run differs from "
+                "the one fitted again from its recordings: its training recordings have changed "
+                "since the run; run it again before exporting"
+            )
 
 
 def _load(module: torch.nn.Module, state: dict[str, torch.Tensor], row: str, key: str) -> None:
@@ -175,6 +192,7 @@ def rebuild_row(run_dir: Path | str, name: str) -> RebuiltRow:
     spec = _spec(name)
     config = ExperimentConfig.model_validate(config_json)
     data = load_dataset(config)
+    _check_scalings(run_dir, data)
     ctx = _context(config, data)
     if isinstance(spec, ProbeRow):
         encoder, head = _probe_row(spec, ctx, weights)
@@ -184,8 +202,8 @@ def rebuild_row(run_dir: Path | str, name: str) -> RebuiltRow:
         encoder_name = config.baseline_encoder.name
     names = data.target.feature_names
     columns = input_columns(names)
-    scaler = data.target.scaler
-    features = RawFeatures(columns, names, scaler.mean_, scaler.scale_)
+    scaling = data.target.scaling
+    features = RawFeatures(columns, names, scaling.offset, scaling.scale)
     model = RawWindowModel(features, encoder, head).eval()
     from dadyn.folder_robot import resolve_robot
 

@@ -43,7 +43,8 @@ def export_meta(row: RebuiltRow, fmt: Format) -> ExportMeta:
         feature_names=row.data.target.feature_names,
         sample_rate=row.sample_rate,
         window_length=row.config.window.length,
-        label_scale=row.config.label_scale,
+        scaler=row.config.scaler.name,
+        label_scale=tuple(float(v) for v in row.data.target.scaling.label_scale),
         run_config_hash=config_hash(row.config_json),
         dadyn_version=__version__,
         opset=ONNX_OPSET if fmt == "onnx" else None,
@@ -55,13 +56,13 @@ def example_input(row: RebuiltRow, batch: int = 4, seed: int = 0) -> torch.Tenso
     training data: each column about its training mean and spread, offsets over [−π, π]."""
     gen = torch.Generator().manual_seed(seed)
     names = row.data.target.feature_names
-    scaler = row.data.target.scaler
+    scaling = row.data.target.scaling
     centre = np.zeros(len(row.columns))
     spread = np.full(len(row.columns), np.pi)
     for k, col in enumerate(row.columns):
         if col in names:
-            centre[k] = scaler.mean_[names.index(col)]
-            spread[k] = scaler.scale_[names.index(col)]
+            centre[k] = scaling.offset[names.index(col)]
+            spread[k] = scaling.scale[names.index(col)]
     shape = (batch, row.config.window.length, len(row.columns))
     noise = torch.randn(shape, generator=gen, dtype=torch.float64)
     return torch.from_numpy(centre) + torch.from_numpy(spread) * noise

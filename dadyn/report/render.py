@@ -167,6 +167,7 @@ def _manifest_rows(run: SavedRun) -> list[tuple[str, str]]:
         ("git revision", str(man.get("git_revision") or "unknown (not a git checkout)")),
         ("seed", str(man.get("seed", "unknown"))),
         ("platform", str(man.get("platform", "unknown"))),
+        *_scaling_rows(run),
     ]
     wall = man.get("wall_time_s", run.results.get("wall_time_s"))
     if isinstance(wall, int | float):
@@ -195,9 +196,30 @@ def _title(run: SavedRun) -> str:
     aligner = cfg.get("aligner", {}).get("name", "?")
     encoder = cfg.get("encoder", {}).get("name", "?")
     return (
-        f"{source} → {target}, aligner {aligner}, encoder {encoder}, "
+        f"{source} → {target}, aligner {aligner}, encoder {encoder}, scaler {_scaler(run)}, "
         f"seed {run.manifest.get('seed', '?')}"
     )
+
+
+def _scaler(run: SavedRun) -> str:
+    """The run's scaler (runs older than the scaler component read as their equivalent)."""
+    from dadyn.experiment import ExperimentConfig
+
+    try:
+        return ExperimentConfig.model_validate(run.config).scaler.name
+    except ValueError:
+        return "?"
+
+
+def _scaling_rows(run: SavedRun) -> list[tuple[str, str]]:
+    scaling = (run.results.get("dataset") or {}).get("scaling") or {}
+    params = (scaling.get("scaler") or {}).get("params") or {}
+    rows = [("scaler", _scaler(run) + "".join(f", {k}={v}" for k, v in params.items()))]
+    for role in ("source", "target"):
+        label = (scaling.get(role) or {}).get("label_scale")
+        if label is not None:
+            rows.append((f"{role} label scale (vx, vy, wz)", ", ".join(_fmt(v) for v in label)))
+    return rows
 
 
 def _results_note(run: SavedRun) -> str:

@@ -28,7 +28,8 @@ class MeanOfFirstColumn:
             feature_names=["gyro_z", "fin1_amp"],
             sample_rate=50.0,
             window_length=T,
-            label_scale="si",
+            scaler="zscore",
+            label_scale=(1.0, 1.0, 1.0),
             run_config_hash="0",
             dadyn_version="0",
         )

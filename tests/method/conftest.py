@@ -9,6 +9,8 @@ import pytest
 from dadyn.data.dataset import TransferDataset, build_dataset
 from dadyn.data.io import write_recording
 from dadyn.data.recording import Recording
+from dadyn.registry import registry
+from dadyn.robot import RobotDescriptor
 from tests.method.toy import toy_robot_recordings
 
 
@@ -18,6 +20,12 @@ def toy_recordings() -> tuple[list[Recording], list[Recording]]:
         toy_robot_recordings("ucat", gain=2.0, seed=1),
         toy_robot_recordings("microcat", gain=1.0, seed=2),
     )
+
+
+@pytest.fixture(scope="session")
+def toy_descriptors() -> tuple[RobotDescriptor, RobotDescriptor]:
+    """The built-in U-CAT's and Micro-CAT's descriptors, which the toy robots borrow."""
+    return tuple(registry("robots").create(n).descriptor() for n in ("ucat", "microcat"))
 
 
 @pytest.fixture(scope="session")

@@ -35,15 +35,14 @@ def test_scaling_is_fitted_on_training_recordings_only(toy_recordings) -> None:
     src, tgt = toy_recordings
     data = build_dataset(src, tgt)
     train = np.concatenate([features(r.table) for r in tgt if r.meta.split == "train"])
-    assert np.allclose(data.target.scaler.mean_, train.mean(axis=0), rtol=1e-9)
-    std = train.std(axis=0)
-    assert np.allclose(data.target.scaler.scale_, np.where(std > 0, std, 1.0), rtol=1e-6)
+    assert np.allclose(data.target.scaling.offset, train.mean(axis=0), rtol=1e-9)
+    assert np.allclose(data.target.scaling.scale, train.std(axis=0), rtol=1e-6)
     shifted = [r for r in tgt]
     for r in shifted:
         if r.meta.split == "test":
             r.table["acc_x"] += 100.0
     again = build_dataset(src, shifted)
-    assert np.array_equal(again.target.scaler.mean_, data.target.scaler.mean_)
+    assert np.array_equal(again.target.scaling.offset, data.target.scaling.offset)
     for r in shifted:
         if r.meta.split == "test":
             r.table["acc_x"] -= 100.0
@@ -52,9 +51,11 @@ def test_scaling_is_fitted_on_training_recordings_only(toy_recordings) -> None:
 def test_per_robot_and_pooled_scaling_differ(toy_recordings) -> None:
     src, tgt = toy_recordings
     per = build_dataset(src, tgt)
-    pooled = build_dataset(src, tgt, scaling="pooled")
-    assert pooled.source.scaler is pooled.target.scaler
-    assert not np.allclose(per.source.scaler.mean_, per.target.scaler.mean_)
+    pooled = build_dataset(src, tgt, scaler="pooled")
+    assert pooled.source.scaling is pooled.target.scaling
+    assert not np.allclose(per.source.scaling.offset, per.target.scaling.offset)
+    both = np.concatenate([features(r.table) for r in src + tgt if r.meta.split == "train"])
+    assert np.allclose(pooled.source.scaling.offset, both.mean(axis=0), rtol=1e-9)
 
 
 def test_windows_are_views(toy_data) -> None:

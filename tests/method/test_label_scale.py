@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import re
 
 import numpy as np
 import pytest
@@ -13,10 +12,11 @@ from dadyn.data.label_scale import fin_tip_scale
 from dadyn.experiment import (
     SOURCE_ONLY,
     TARGET_ONLY,
+    Component,
     ExperimentConfig,
-    label_scales,
     run_experiment,
 )
+from dadyn.registry import registry
 from dadyn.train import TrainConfig
 
 
@@ -45,23 +45,31 @@ def test_still_fins_have_no_scale(toy_recordings) -> None:
         fin_tip_scale("ucat", 0.2, [type(rec)(meta=rec.meta, table=still)])
 
 
-def test_fin_tip_needs_fin_lengths(toy_data) -> None:
-    cfg = ExperimentConfig(label_scale="fin-tip")
-    with pytest.raises(ValueError, match=re.escape("label_scale='fin-tip' needs both robots'")):
-        label_scales(cfg, toy_data)
-
-
 @pytest.mark.slow
-def test_target_predictions_come_back_in_si(toy_recordings) -> None:
-    """Dividing the target's labels by one constant and multiplying the predictions back leaves
-    the target-only baseline unchanged (its labels are standardised anyway), so its scores must
+def test_target_predictions_come_back_in_si(toy_recordings, toy_descriptors) -> None:
+    """``similarity`` with per-robot standardisation has ``zscore``'s features and divides
+    the labels by one constant per robot; multiplying the predictions back leaves the
+    target-only baseline unchanged (its labels are standardised anyway), so its scores must
     match the SI run's: a missing or wrong rescale would show here."""
     src, tgt = toy_recordings
-    data = build_dataset(src, tgt, fin_lengths=(0.2, 0.11))
+    per_robot = Component(name="similarity", params={"standardise": "per-robot"})
+    si_data = build_dataset(src, tgt, descriptors=toy_descriptors)
+    tip_data = build_dataset(
+        src,
+        tgt,
+        scaler=registry("scalers").create(per_robot.name, per_robot.params),
+        descriptors=toy_descriptors,
+    )
+    for a, b in ((si_data.source, tip_data.source), (si_data.target, tip_data.target)):
+        assert np.array_equal(a.scaling.offset, b.scaling.offset)
+        assert np.array_equal(a.scaling.scale, b.scaling.scale)
     fast = TrainConfig(epochs=2, batch_size=128)
-    si = run_experiment(ExperimentConfig(train=fast), data=data)
-    tip = run_experiment(ExperimentConfig(train=fast, label_scale="fin-tip"), data=data)
-    scale = label_scales(ExperimentConfig(label_scale="fin-tip"), data)[1]
+    si = run_experiment(ExperimentConfig(train=fast), data=si_data)
+    tip = run_experiment(ExperimentConfig(train=fast, scaler=per_robot), data=tip_data)
+    scale = tip_data.target.scaling.label_scale
+    fin_length = toy_descriptors[1].mean_fin_length
+    train = [r for r in tgt if r.meta.split == "train"]
+    assert np.array_equal(scale, fin_tip_scale("microcat", fin_length, train))
     assert scale[0] < 0.5
     cols = [c for c in si.table.columns if c != "model"]
     si_row = si.table.loc[si.table["model"] == TARGET_ONLY, cols].to_numpy(float)
@@ -72,4 +80,6 @@ def test_target_predictions_come_back_in_si(toy_recordings) -> None:
         tip.table.loc[tip.table["model"] == SOURCE_ONLY, cols].to_numpy(float),
         rtol=1e-2,
     )
-    assert tip.dataset_summary["label_scale"]["target"] == pytest.approx(scale.tolist())
+    saved = tip.dataset_summary["scaling"]
+    assert saved["scaler"]["name"] == "similarity"
+    assert saved["target"]["label_scale"] == pytest.approx(scale.tolist())

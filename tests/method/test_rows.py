@@ -17,6 +17,7 @@ from dadyn.experiment import (
     PAPER_ROWS,
     SOURCE_ONLY,
     TARGET_ONLY,
+    Component,
     ExperimentConfig,
     ProbeRow,
     Results,
@@ -176,3 +177,29 @@ def test_explicit_cnn_params_are_kept() -> None:
         ExperimentConfig(baseline_encoder={"name": "cnn", "params": {"dense": True}})
     )
     assert cfg.baseline_encoder.params["dense"] is True
+
+
+@pytest.mark.parametrize(
+    ("old", "scaler"),
+    [
+        ({}, {"name": "zscore", "params": {}}),
+        ({"scaling": "pooled"}, {"name": "pooled", "params": {}}),
+        (
+            {"scaling": "per-robot", "label_scale": "fin-tip"},
+            {"name": "similarity", "params": {"standardise": "per-robot"}},
+        ),
+    ],
+)
+def test_configs_of_runs_before_the_scaler_read_as_their_scaler(old, scaler) -> None:
+    assert ExperimentConfig.model_validate(old).scaler.model_dump() == scaler
+
+
+def test_an_old_config_with_no_scaler_equivalent_is_refused() -> None:
+    with pytest.raises(ValueError, match="scaling='pooled' with label_scale='fin-tip' has no"):
+        ExperimentConfig.model_validate({"scaling": "pooled", "label_scale": "fin-tip"})
+
+
+def test_data_scaled_by_another_scaler_than_the_configs_is_refused(toy_data) -> None:
+    cfg = ExperimentConfig(scaler=Component(name="pooled"), train=TrainConfig(epochs=1))
+    with pytest.raises(ValueError, match="scaled by 'zscore' but the config names scaler 'pooled'"):
+        run_experiment(cfg, data=toy_data)

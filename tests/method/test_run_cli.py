@@ -110,3 +110,40 @@ def test_a_budget_shorter_than_a_window_is_one_error_line(data_dirs, tmp_path: P
         "error: microcat train: a label budget of 0.01 min is 30 samples, shorter than one "
         "window (50 samples, 1.00 s); give at least that, or 0"
     )
+
+
+def test_unknown_scaler_is_named(data_dirs, tmp_path: Path) -> None:
+    res = runner.invoke(app, [*_args(data_dirs, tmp_path / "r"), "--scaler", "zscor"])
+    assert res.exit_code == 1
+    installed = ", ".join(reg.scalers.names())
+    assert res.stderr.strip() == (
+        f"error: unknown scalers plugin 'zscor'; installed: {installed}. Did you mean 'zscore'?"
+    )
+
+
+def test_the_old_scaling_keys_point_to_the_scaler(data_dirs, tmp_path: Path) -> None:
+    res = runner.invoke(app, [*_args(data_dirs, tmp_path / "r"), "-o", "label_scale=fin-tip"])
+    assert res.exit_code == 1
+    assert "'scaling' and 'label_scale' were replaced by the scaler component" in res.stderr
+    assert "similarity with scaler.params.standardise=per-robot" in res.stderr
+
+
+@pytest.mark.slow
+def test_a_similarity_run_names_its_scaler(data_dirs, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    res = runner.invoke(app, _args(data_dirs, out, "--scaler", "similarity"))
+    assert res.exit_code == 0, res.output
+    saved = json.loads((out / "results.json").read_text())["dataset"]["scaling"]
+    assert saved["scaler"] == {
+        "name": "similarity",
+        "params": {
+            "rate": "frequency",
+            "acceleration": "fin",
+            "standardise": "source",
+            "water_density": 1000.0,
+        },
+    }
+    assert saved["target"]["stats"]["u_ref"] > 0
+    report = (out / "report.md").read_text()
+    assert "scaler similarity" in report
+    assert "| target label scale (vx, vy, wz) |" in report

@@ -45,7 +45,7 @@ def toy_recording(
     for i in range(4):
         cols[f"fin{i + 1}_amp"] = seg[:, i]
         cols[f"fin{i + 1}_offset"] = off[:, i] * (vertical if i >= 2 else 1.0)
-    cols["fin_freq"] = np.full(n, 1.0)
+    cols["fin_freq"] = np.repeat(rng.uniform(0.8, 1.6, size=n // 100 + 1), 100)[:n]
     cols["vx"], cols["vy"], cols["wz"] = v[:, 0], v[:, 1], v[:, 2]
     meta = RecordingMeta(robot=robot, recording_id=recording_id, sample_rate=50.0, split=split)
     return Recording(meta=meta, table=pd.DataFrame(cols))

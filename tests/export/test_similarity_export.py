@@ -1,4 +1,5 @@
-"""Export of a run with dimensionless labels: the target's fin-tip scale is inside the graph."""
+"""Export of a run with the ``similarity`` scaler: the target's dimensionless feature map and
+fin-tip label scale are inside the graph, so it still reads raw samples and gives SI velocities."""
 
 from __future__ import annotations
 
@@ -24,30 +25,32 @@ pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
-def fin_tip_run(tmp_path_factory, data_dirs):
+def similarity_run(tmp_path_factory, data_dirs):
     config = ExperimentConfig(
         source=Component(name="ucat", params={"data_dir": str(data_dirs[0])}),
         target=Component(name="microcat", params={"data_dir": str(data_dirs[1])}),
         train=FAST,
-        label_scale="fin-tip",
+        scaler=Component(name="similarity"),
     )
     rows = [
         SupervisedRow(SOURCE_ONLY, ("source",), seed_offset=3),
         ProbeRow(AE_SOURCE_HEAD, ("source",)),
     ]
-    out = tmp_path_factory.mktemp("fin-tip") / "run"
+    out = tmp_path_factory.mktemp("similarity") / "run"
     write_run(run_experiment(config, rows=rows), out)
     return out
 
 
 @pytest.mark.parametrize("row", [AE_SOURCE_HEAD, SOURCE_ONLY])
-def test_fin_tip_export_predicts_si_velocities(fin_tip_run, data_dirs, tmp_path, row) -> None:
-    path = export_row(fin_tip_run, row, "onnx", tmp_path / "m.onnx")
+def test_similarity_export_predicts_si_velocities(similarity_run, data_dirs, tmp_path, row) -> None:
+    path = export_row(similarity_run, row, "onnx", tmp_path / "m.onnx")
     est = Estimator.load(path)
-    assert est.meta.label_scale == "fin-tip"
-    run = load_run(fin_tip_run)
-    scale = np.array(run.results["dataset"]["label_scale"]["target"])
+    run = load_run(similarity_run)
+    saved = run.results["dataset"]["scaling"]
+    assert saved["scaler"]["name"] == est.meta.scaler == "similarity"
+    scale = np.array(saved["target"]["label_scale"])
     assert not np.allclose(scale, 1.0)
+    assert est.meta.label_scale == pytest.approx(scale.tolist())
     for rid in run.recordings:
         table = read_recording(data_dirs[1] / f"{rid}.parquet").table
         out = est.estimate(table[est.columns].to_numpy())
