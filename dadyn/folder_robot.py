@@ -319,11 +319,14 @@ def validate_robot_params(
 
 
 def robot_label(ref: str, robot: Robot | None = None) -> str:
-    """A robot's display name: a plugin's name, or a folder robot's descriptor name."""
+    """A robot's display name: a plugin's name (its descriptor's where its parameters rename
+    it ``<name>@...``, as a scaled copy ``ucat@0.5``), or a folder robot's descriptor name."""
     if isinstance(robot, FolderRobot):
         return robot.descriptor().name
     if robot is None and is_robot_path(ref):
         return FolderRobot(path=ref).descriptor().name
+    if robot is not None and robot.descriptor().name.startswith(f"{ref}@"):
+        return robot.descriptor().name
     return ref
 
 

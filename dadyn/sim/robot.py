@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 from abc import abstractmethod
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from dadyn.data.recording import Recording
 from dadyn.plugin import PluginConfig
 from dadyn.robot import Robot, RobotDescriptor
 from dadyn.sim.params import HydroParams
+from dadyn.sim.scaling import MAX_SCALE, scaled_descriptor, scaled_hydro
 
 
 class SimulatedRobotConfig(PluginConfig):
@@ -27,6 +29,29 @@ class SimulatedRobotConfig(PluginConfig):
         description="folder of the simulated-dataset cache (default $DADYN_CACHE_DIR/sim, "
         "else ~/.cache/dadyn/sim)",
     )
+
+
+class ScaledRobotConfig(SimulatedRobotConfig):
+    """A built-in simulated robot's parameters: where its recordings come from, and the scale
+    of its design (:mod:`dadyn.sim.scaling`)."""
+
+    scale: float = Field(
+        default=1.0,
+        gt=0,
+        le=MAX_SCALE,
+        allow_inf_nan=False,
+        description="geometric scale s of the design: lengths × s, areas × s², mass × s³, "
+        "inertia × s⁵, fin frequencies × s^-½ (Froude); the copy is named <robot>@<s>",
+    )
+
+    @model_validator(mode="after")
+    def _logs_are_not_rescaled(self) -> ScaledRobotConfig:
+        if self.scale != 1.0 and self.data_dir is not None:
+            raise ValueError(
+                f"scale={self.scale:g} with data_dir={str(self.data_dir)!r}: a real robot's "
+                "logs cannot be rescaled; drop scale, or data_dir to simulate the scaled copy"
+            )
+        return self
 
 
 class SimulatedRobot(Robot):
@@ -60,10 +85,22 @@ class SimulatedRobot(Robot):
 
 class FixedSimulatedRobot(SimulatedRobot):
     """A simulated robot given by two constants: subclasses set ``robot_descriptor`` and
-    ``robot_hydro`` (the built-in robots' descriptor and hydrodynamics modules)."""
+    ``robot_hydro`` (the built-in robots' descriptor and hydrodynamics modules).
 
+    Its ``scale`` parameter gives the same design at another size
+    (:func:`~dadyn.sim.scaling.scaled_descriptor`, :func:`~dadyn.sim.scaling.scaled_hydro`);
+    at ``scale=1`` the two constants themselves.
+    """
+
+    Config = ScaledRobotConfig
     robot_descriptor: ClassVar[RobotDescriptor]
     robot_hydro: ClassVar[HydroParams]
+
+    def __init__(self, config: ScaledRobotConfig | None = None) -> None:
+        super().__init__(config)
+        self.config: ScaledRobotConfig
+        self._descriptor = scaled_descriptor(self.robot_descriptor, self.config.scale)
+        self._hydro = scaled_hydro(self.robot_hydro, self.config.scale)
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -72,14 +109,15 @@ class FixedSimulatedRobot(SimulatedRobot):
             raise TypeError(f"{cls.__name__} must set the class attribute(s) {', '.join(missing)}")
 
     def descriptor(self) -> RobotDescriptor:
-        return self.robot_descriptor
+        return self._descriptor
 
     def hydrodynamics(self) -> HydroParams:
-        return self.robot_hydro
+        return self._hydro
 
 
-def simulated_robot(name: str) -> SimulatedRobot:
-    """The robot plugin ``name`` from the robot registry, checked to be a simulated one.
+def simulated_robot(name: str, params: Mapping[str, Any] | None = None) -> SimulatedRobot:
+    """The robot plugin ``name`` (with ``params``, e.g. ``{"scale": 0.5}``) from the robot
+    registry, checked to be a simulated one.
 
     Raises
     ------
@@ -89,7 +127,7 @@ def simulated_robot(name: str) -> SimulatedRobot:
     from dadyn.registry import PluginError, registry
 
     try:
-        plugin = registry("robots").create(name)
+        plugin = registry("robots").create(name, params)
     except PluginError as exc:
         raise ValueError(str(exc)) from None
     if not isinstance(plugin, SimulatedRobot):

@@ -10,7 +10,6 @@ import pytest
 
 from dadyn.data.recording import Recording, RecordingMeta
 from dadyn.sim.gap import feature_columns, feature_gap
-from dadyn.sim.robot import SimulatedRobotConfig
 from dadyn.sim.scenarios import make_program
 from dadyn.sim.simulate import simulate_recording
 
@@ -66,7 +65,7 @@ def test_a_simulated_robot_plugin_gives_its_cached_recordings(
 
     monkeypatch.setattr(ds, "VAL_MINUTES", 0.1)
     monkeypatch.setattr(ds, "TEST_MINUTES", 0.1)
-    robot = MicroCat(SimulatedRobotConfig(minutes=0.1, seed=4, cache_dir=tmp_path))
+    robot = MicroCat(MicroCat.Config(minutes=0.1, seed=4, cache_dir=tmp_path))
     recs = robot.recordings()
     assert sorted(r.meta.split for r in recs) == ["test", "test", "test", "train", "val"]
     assert all(r.meta.provenance["simulator"] == "dadyn.sim" for r in recs)
