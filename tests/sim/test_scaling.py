@@ -129,7 +129,7 @@ def test_the_reynolds_law_reproduces_the_family() -> None:
     assert scaled_hydro(UCAT_HYDRO, 0.3, reynolds_exponent=0.0).drag_coefficients[0] < 1.0
 
 
-def test_scale_one_is_the_robot_itself(tmp_path: Path) -> None:
+def test_scale_one_is_the_robot_itself() -> None:
     assert scaled_descriptor(UCAT_DESCRIPTOR, 1.0) is UCAT_DESCRIPTOR
     assert scaled_hydro(UCAT_HYDRO, 1.0) is UCAT_HYDRO
     for name, (d, h) in ROBOTS.items():
@@ -229,12 +229,13 @@ def original() -> tuple[Program, np.ndarray]:
 def _ratio(
     original: tuple[Program, np.ndarray], s: float, n: float, mass_power: float = 3.0
 ) -> np.ndarray:
+    """Spread of the copy at scale ``s`` (Reynolds exponent ``n``, mass × s^mass_power) over
+    the original's, component by component."""
     program, base = original
     d = scaled_descriptor(UCAT_DESCRIPTOR, s)
     d = d.model_copy(update={"mass": UCAT_DESCRIPTOR.mass * s**mass_power})
-    return _spread(
-        d, scaled_hydro(UCAT_HYDRO, s, reynolds_exponent=n), scaled_program(program, s)
-    ) / (base)
+    h = scaled_hydro(UCAT_HYDRO, s, reynolds_exponent=n)
+    return _spread(d, h, scaled_program(program, s)) / base
 
 
 def _within_bound(r: np.ndarray, s: float) -> bool:
