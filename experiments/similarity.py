@@ -81,6 +81,45 @@ def table(
 
 
 @app.command()
+def features(
+    source: Annotated[str, typer.Option(help="Source robot.")] = "ucat",
+    target: Annotated[str, typer.Option(help="Target robot.")] = "microcat",
+    scaler: Annotated[str, typer.Option(help="Scaler plugin.")] = "similarity",
+    override: Annotated[
+        list[str] | None, typer.Option("-o", help="scaler parameter key=value, e.g. rate=...")
+    ] = None,
+    target_param: Annotated[
+        list[str] | None, typer.Option("-t", help="target robot parameter, e.g. scale=0.5")
+    ] = None,
+) -> None:
+    """How the target's training features look through the scaler fitted for a run: each
+    column's mean and std (the source's are 0 and 1 under a source-standardised scaler), and
+    the reference scales. No label is read."""
+    from dadyn.config_file import apply_overrides
+    from dadyn.data.scaler import scaler_input
+    from dadyn.folder_robot import resolve_robot
+    from dadyn.registry import registry
+
+    inputs = []
+    for name, given in ((source, []), (target, target_param or [])):
+        robot = resolve_robot(name, apply_overrides({}, given))
+        train = [r for r in robot.recordings() if r.meta.split == "train"]
+        inputs.append(scaler_input(robot.descriptor().name, train, robot.descriptor()))
+    params = apply_overrides({}, override or [])
+    fitted = registry("scalers").create(scaler, params).fit(inputs[0], inputs[1])
+    for inp, s in zip(inputs, fitted, strict=True):
+        refs = ", ".join(f"{k} = {v:.4g}" for k, v in s.stats.items())
+        typer.echo(f"{inp.robot}: {refs or 'no reference scales'}")
+    z = [s.features(inp.features) for inp, s in zip(inputs, fitted, strict=True)]
+    src, tgt = inputs[0].robot, inputs[1].robot
+    typer.echo(f"| feature | {src} mean | {src} std | {tgt} mean | {tgt} std |")
+    typer.echo("|---|---:|---:|---:|---:|")
+    for j, name in enumerate(inputs[0].feature_names):
+        a, b = z[0][:, j], z[1][:, j]
+        typer.echo(f"| {name} | {a.mean():.2f} | {a.std():.2f} | {b.mean():.2f} | {b.std():.2f} |")
+
+
+@app.command()
 def ratio(
     scales: Annotated[str, typer.Option(help="Comma-separated target scales s.")] = (
         "1.0,0.7,0.5,0.3"

@@ -8,11 +8,9 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 
-from dadyn.data.label_scale import fin_tip_scale
-from dadyn.data.recording import Recording, RecordingMeta
+from dadyn.data.label_scale import fin_tip_speeds
 from dadyn.fin_layout import cat_descriptor
 from dadyn.folder_robot import robot_label
 from dadyn.registry import PluginConfigError, registry
@@ -211,13 +209,9 @@ def _spread(d: RobotDescriptor, h: HydroParams, program: Program) -> np.ndarray:
     motion = simulate_motion(d, h, cmd).motion
     vel = np.stack(motion.planar_velocity(), axis=1)
     assert np.isfinite(vel).all() and np.isfinite(motion.pos).all()
-    columns = {f"fin{i + 1}_amp": cmd.amp[:, i] for i in range(d.n_fins)}
-    columns |= {f"fin{i + 1}_offset": cmd.offset[:, i] for i in range(d.n_fins)}
-    rec = Recording(
-        RecordingMeta(robot=d.name, recording_id="x", sample_rate=d.sample_rate),
-        pd.DataFrame({**columns, "fin_freq": cmd.freq}),
-    )
-    return vel.std(axis=0) / fin_tip_scale(d.name, d.mean_fin_length, [rec])
+    freq = np.repeat(np.asarray(cmd.freq, float)[:, None], d.n_fins, axis=1)
+    u_ref, w_ref = fin_tip_speeds(d.name, d.mean_fin_length, {"x": (cmd.amp, freq)})
+    return vel.std(axis=0) / np.array([u_ref, u_ref, w_ref])
 
 
 @pytest.fixture(scope="module")
