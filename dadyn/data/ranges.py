@@ -27,7 +27,8 @@ robot: fin frequencies within 0 to :data:`MAX_FIN_FREQUENCY`; fin angles, roll a
 within ±2π and ±π; pressure as above, with a guess of the unit it is in (bar, kPa, hPa, a
 depth); rates within ``2π ·`` the recording's own highest fin frequency (at least
 :data:`MIN_RATE_FREQUENCY`). With or without one: yaw's change against the integral of
-``gyro_z`` (:func:`yaw_gyro_ratio`: degrees turn 57× faster, deg/s 57× slower) and the time
+``gyro_z`` (:func:`yaw_gyro_ratio`: a yaw in degrees turns 57× faster than the gyro
+integrates, a gyro in deg/s integrates 57× faster than the yaw turns) and the time
 column's sample rate (:data:`MIN_SAMPLE_RATE` to :data:`MAX_SAMPLE_RATE`: a time in ms or µs
 falls outside it) and its gaps (steps over :data:`GAP_STEPS` median steps, a warning).
 
