@@ -107,9 +107,9 @@ def _check_scalings(run_dir: Path, data: TransferDataset) -> None:
     for key, dom in (("source", data.source), ("target", data.target)):
         if not Scaling.from_dict(saved[key]).equals(dom.scaling):
             raise ExportError(
-                f"{path}: the {key} robot {dom.robot!r}'s scaling saved by the run differs from "
-                "the one fitted again from its recordings: its training recordings have changed "
-                "since the run; run it again before exporting"
+                f"{path}: the scaling of the {key} robot {dom.robot!r} saved by the run "
+                "differs from the one fitted again from its recordings: its training recordings "
+                "have changed since the run; run it again before exporting"
             )
 
 

@@ -186,3 +186,19 @@ def test_an_unreadable_weights_file_is_named(run_dir, tmp_path) -> None:
         ExportError, match=r"weights.pt cannot be read as torch weights: Weights only load failed"
     ):
         export_row(folder, "source-only", "onnx", tmp_path / "m.onnx")
+
+
+def test_a_scaling_that_differs_from_the_saved_one_stops_the_export(run_dir, tmp_path) -> None:
+    folder = tmp_path / "run"
+    shutil.copytree(run_dir, folder)
+    results = json.loads((folder / "results.json").read_text())
+    saved = results["dataset"]["scaling"]["target"]
+    saved["scale"][0] *= 1.0 + 1e-12
+    (folder / "results.json").write_text(json.dumps(results))
+    with pytest.raises(ExportError) as err:
+        export_row(folder, "source-only", "onnx", tmp_path / "m.onnx")
+    assert str(err.value) == (
+        f"{folder / 'results.json'}: the scaling of the target robot 'microcat' saved by the "
+        "run differs from the one fitted again from its recordings: its training recordings have "
+        "changed since the run; run it again before exporting"
+    )
