@@ -111,6 +111,62 @@ def test_robots_show_unknown() -> None:
     )
 
 
+def test_robots_show_scaled_copy_follows_the_similarity_powers() -> None:
+    res = invoke("robots", "show", "ucat", "-o", "scale=0.5", "--vs", "microcat")
+    assert res.exit_code == 0, res.output
+    assert "ucat@0.5" in res.stdout
+    # U-CAT / Micro-CAT at s = 1 (test above), times s for lengths, s² areas, s³ mass
+    for label, value in (
+        ("length", 3.333 * 0.5),
+        ("hull diameter", 2.5 * 0.5),
+        ("fin area", 4.0 * 0.25),
+        ("mass", 14.67 * 0.125),
+    ):
+        assert re.search(rf"│ {label}\s+│\s+{value:.2f} │", res.stdout), label
+    assert re.search(r"│ length \[m\]\s+│\s+0\.25 │", res.stdout)
+
+
+@pytest.mark.parametrize(
+    ("override", "lines"),
+    [
+        (
+            "scale=-1",
+            [
+                "error: invalid parameters for robots plugin 'ucat':",
+                "  robot.params.scale: Input should be greater than 0 (got -1)",
+            ],
+        ),
+        (
+            "scale=big",
+            [
+                "error: invalid parameters for robots plugin 'ucat':",
+                "  robot.params.scale: Input should be a valid number, unable to parse string "
+                "as a number (got 'big')",
+            ],
+        ),
+        (
+            "sclae=0.5",
+            [
+                "error: invalid parameters for robots plugin 'ucat':",
+                "  robot.params.sclae: Extra inputs are not permitted (did you mean 'scale'?)",
+            ],
+        ),
+        ("scale", ["error: override 'scale' is not of the form key=value"]),
+        (
+            "scale=0.13",
+            [
+                "error: robot 'ucat': scale 0.13 makes its fins beat at up to 6.38 Hz, more than "
+                "1/8 of its 50 Hz sample rate; use a scale of at least 0.136"
+            ],
+        ),
+    ],
+)
+def test_robots_show_bad_override(override: str, lines: list[str]) -> None:
+    res = invoke("robots", "show", "ucat", "-o", override)
+    assert res.exit_code == 1
+    assert res.stderr.strip().splitlines() == lines
+
+
 @pytest.mark.parametrize("args", [("plugins",), ("robots",), ()])
 def test_bare_groups_show_help(args: tuple[str, ...]) -> None:
     res = invoke(*args)

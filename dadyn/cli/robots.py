@@ -1,4 +1,5 @@
-"""``dadyn robots show REF [--vs REF]``: a robot's descriptor, a plugin's or a data folder's."""
+"""``dadyn robots show REF [-o key=value] [--vs REF]``: a robot's descriptor, a plugin's or a
+data folder's, with the robot's parameters (``-o scale=0.5``: a scaled copy)."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ if TYPE_CHECKING:
 robots_app = typer.Typer(help="Inspect robot descriptors.", no_args_is_help=True)
 
 ROBOT_REF_HELP = "A robot plugin name (ucat) or a robot folder with robot.toml (./labs/bigbot)."
+ROBOT_OVERRIDE_HELP = "A robot parameter as key=value, e.g. -o scale=0.5 (dadyn plugins show ucat)."
 
 
 def _fmt_vec(v: tuple[float, ...]) -> str:
@@ -109,11 +111,15 @@ def robots_show(
         str | None,
         typer.Option("--vs", help="Show scale ratios against this robot (a name or a folder)."),
     ] = None,
+    override: Annotated[
+        list[str] | None, typer.Option("-o", "--override", help=ROBOT_OVERRIDE_HELP)
+    ] = None,
 ) -> None:
     """Show a robot's descriptor, and its scale ratios against another robot."""
+    from dadyn.config_file import apply_overrides
     from dadyn.folder_robot import resolve_robot
 
-    d = resolve_robot(ref).descriptor()
+    d = resolve_robot(ref, apply_overrides({}, list(override or []))).descriptor()
     other = resolve_robot(vs).descriptor() if vs else None
     console.print(_body_table(d))
     for table in _fin_tables(d):

@@ -1,4 +1,5 @@
-"""``dadyn simulate ROBOT --out DIR``: a simulated robot's dataset as canonical recordings."""
+"""``dadyn simulate ROBOT [-o key=value] --out DIR``: a simulated robot's dataset as canonical
+recordings; ``-o scale=0.5`` simulates a scaled copy of a built-in robot."""
 
 from __future__ import annotations
 
@@ -11,6 +12,31 @@ from rich.table import Table
 from dadyn.atomic import output_lock
 from dadyn.cli.console import console
 from dadyn.cli.errors import CliError
+from dadyn.cli.robots import ROBOT_OVERRIDE_HELP
+
+_FLAG_FOR_PARAM = {
+    "minutes": "--minutes",
+    "seed": "--seed",
+    "data_dir": "--out",
+    "cache_dir": "--out",
+}
+"""The robot parameters that say where its recordings come from, which this command's own
+flags replace."""
+
+
+def _robot_params(override: list[str]) -> dict[str, object]:
+    """The ``-o`` overrides as the robot's parameters; those that only say where its recordings
+    come from are refused with the flag to use instead."""
+    from dadyn.config_file import apply_overrides
+
+    params = apply_overrides({}, override)
+    for key in params:
+        if key in _FLAG_FOR_PARAM:
+            raise CliError(
+                f"-o {key}: dadyn simulate does not take the robot's {key}; "
+                f"use {_FLAG_FOR_PARAM[key]}"
+            )
+    return params
 
 
 def simulate(
@@ -20,6 +46,9 @@ def simulate(
     seed: Annotated[int, typer.Option(help="Dataset seed.")] = 0,
     workers: Annotated[int, typer.Option(help="Parallel simulation processes.")] = 2,
     force: Annotated[bool, typer.Option(help="Overwrite existing recordings.")] = False,
+    override: Annotated[
+        list[str] | None, typer.Option("-o", "--override", help=ROBOT_OVERRIDE_HELP)
+    ] = None,
 ) -> None:
     """Simulate a robot's dataset: training, validation and three test recordings."""
     import time
@@ -30,7 +59,8 @@ def simulate(
 
     if minutes <= 0:
         raise CliError(f"--minutes must be positive, got {minutes:g}")
-    plugin = simulated_robot(robot)
+    plugin = simulated_robot(robot, _robot_params(list(override or [])))
+    name = plugin.descriptor().name
     started = time.perf_counter()
     with output_lock(out):
         paths = simulate_dataset(
@@ -42,7 +72,7 @@ def simulate(
             force=force,
             workers=workers,
         )
-    table = Table(title=f"{robot}: {len(paths)} recordings in {out}")
+    table = Table(title=f"{name}: {len(paths)} recordings in {out}")
     for col in ("recording", "split", "rows", "minutes"):
         table.add_column(col)
     for path in paths:

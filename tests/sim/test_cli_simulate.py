@@ -9,7 +9,10 @@ from typer.testing import CliRunner
 
 from dadyn.cli import app
 from dadyn.data.io import read_recording_folder
+from dadyn.sim.scaling import scaled_descriptor, scaled_hydro
 from dadyn_microcat import MICROCAT_DESCRIPTOR
+from dadyn_ucat.descriptor import UCAT_DESCRIPTOR
+from dadyn_ucat.hydrodynamics import UCAT_HYDRO
 
 runner = CliRunner()
 
@@ -44,3 +47,59 @@ def test_simulate_bad_input(tmp_path: Path) -> None:
     res = runner.invoke(app, ["simulate", "ucat", "--minutes", "0", "--out", str(tmp_path)])
     assert res.exit_code == 1
     assert res.stderr.strip() == "error: --minutes must be positive, got 0"
+
+
+def test_simulate_scaled_copy(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    calls: list[dict[str, object]] = []
+
+    def fake_simulate(descriptor: object, hydro: object, **kwargs: object) -> list[Path]:
+        calls.append({"descriptor": descriptor, "hydro": hydro, **kwargs})
+        return []
+
+    monkeypatch.setattr("dadyn.sim.dataset.simulate_dataset", fake_simulate)
+    out = tmp_path / "half"
+    args = ["simulate", "ucat", "-o", "scale=0.5", "--minutes", "2", "--out", str(out)]
+    res = runner.invoke(app, args, env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    assert "ucat@0.5: 0 recordings" in res.stdout
+    (call,) = calls
+    assert call["descriptor"] == scaled_descriptor(UCAT_DESCRIPTOR, 0.5)
+    assert call["descriptor"].length == pytest.approx(UCAT_DESCRIPTOR.length / 2)
+    assert call["hydro"] == scaled_hydro(UCAT_HYDRO, 0.5)
+    assert call["minutes"] == 2 and call["seed"] == 0
+
+
+@pytest.mark.parametrize(
+    ("override", "lines"),
+    [
+        (
+            "scale=5",
+            [
+                "error: invalid parameters for robots plugin 'ucat':",
+                "  robot.params.scale: Input should be less than or equal to 3 (got 5)",
+            ],
+        ),
+        (
+            "fins=2",
+            [
+                "error: invalid parameters for robots plugin 'ucat':",
+                "  robot.params.fins: Extra inputs are not permitted (got 2)",
+            ],
+        ),
+        (
+            "minutes=1",
+            ["error: -o minutes: dadyn simulate does not take the robot's minutes; use --minutes"],
+        ),
+        ("seed=4", ["error: -o seed: dadyn simulate does not take the robot's seed; use --seed"]),
+        (
+            "data_dir=x",
+            ["error: -o data_dir: dadyn simulate does not take the robot's data_dir; use --out"],
+        ),
+        ("=1", ["error: override '=1' is not of the form key=value"]),
+    ],
+)
+def test_simulate_bad_override(tmp_path: Path, override: str, lines: list[str]) -> None:
+    res = runner.invoke(app, ["simulate", "ucat", "-o", override, "--out", str(tmp_path / "o")])
+    assert res.exit_code == 1
+    assert res.stderr.strip().splitlines() == lines
+    assert not (tmp_path / "o").exists()
