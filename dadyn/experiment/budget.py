@@ -9,7 +9,10 @@ window's input.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
+
+import torch
 
 from dadyn.data.dataset import TransferDataset
 from dadyn.data.windows import LabelSegment, WindowSet, label_budget, sample_rate
@@ -18,9 +21,50 @@ from dadyn.experiment.config import ExperimentConfig
 BUDGET_SPLITS: dict[str, tuple[str, int]] = {"train": ("minutes", 0), "val": ("val_minutes", 1)}
 """Split → (its ``target_labels`` key, the stream of the seed its segments are drawn from)."""
 
+BUDGET_FLAGS: dict[str, str] = {"train": "--target-minutes", "val": "--target-val-minutes"}
+"""Split → the ``dadyn run`` flag that sets its budget."""
+
+_SPLIT_WORDS: dict[str, str] = {"train": "training", "val": "validation"}
+
 
 def _minutes(ws: WindowSet, samples: int) -> float:
     return round(samples / sample_rate(ws) / 60.0, 6)
+
+
+def check_budget(ws: WindowSet, minutes: float | None, *, robot: str, split: str) -> None:
+    """Refuse a budget that ``ws`` cannot meet, naming the robot and the minutes it has.
+
+    The minutes available are those of the split's recordings, counted in samples as
+    :func:`dadyn.data.windows.label_budget` counts them (camera dropouts inside a recording
+    count, as they do in a budget's segments).
+
+    Raises
+    ------
+    ValueError
+        A negative budget; a positive one on a split without a single label; one of more
+        samples than the split's recordings hold.
+    """
+    if minutes is None:
+        return
+    words, flag = _SPLIT_WORDS[split], BUDGET_FLAGS[split]
+    if minutes < 0:
+        raise ValueError(f"{robot}: the {words} label budget must be ≥ 0 minutes, got {minutes:g}")
+    rate = sample_rate(ws)
+    total = int(ws.samples.shape[0])
+    at_most = math.floor(round(total / rate / 60.0 * 100, 6)) / 100
+    if minutes > 0 and not bool(torch.isfinite(ws.targets).all(dim=1).any()):
+        raise ValueError(
+            f"{robot}: a {words} label budget of {minutes:g} min ({flag}), but its {words} "
+            f"recordings ({at_most:g} min) hold no labels; give {flag} 0, or add labelled "
+            "recordings (vx, vy, wz, or camera poses)"
+        )
+    if math.floor(minutes * 60 * rate + 1e-6) > total:
+        raise ValueError(
+            f"{robot}: a {words} label budget of {minutes:g} min ({flag}) is more than the "
+            f"{total / rate / 60.0:.4g} min of labelled {words} recordings it has ({total} "
+            f"samples at {rate:g} Hz); give at most {at_most:g}, or leave {flag} out to keep "
+            "every label"
+        )
 
 
 def _report(ws: WindowSet, requested: float | None, segments: list[LabelSegment]) -> dict[str, Any]:
@@ -42,9 +86,19 @@ def apply_label_budget(
     segment (recording, start and end time [s], samples, windows).
 
     Without a budget (``None``) ``data`` is returned as it is.
+
+    Raises
+    ------
+    ValueError
+        A budget the target cannot meet (:func:`check_budget`), for either split, before any
+        labels are cut.
     """
     target = data.target
     splits = dict(target.splits)
+    for split, (key, _) in BUDGET_SPLITS.items():
+        check_budget(
+            splits[split], getattr(config.target_labels, key), robot=target.robot, split=split
+        )
     report: dict[str, Any] = {}
     for split, (key, stream) in BUDGET_SPLITS.items():
         minutes = getattr(config.target_labels, key)

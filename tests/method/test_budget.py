@@ -9,7 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from typer.testing import CliRunner
 
+from dadyn.cli import app
 from dadyn.config_file import experiment_config
 from dadyn.data.dataset import TransferDataset
 from dadyn.data.windows import WindowSet, label_budget
@@ -24,9 +26,12 @@ from dadyn.experiment import (
     FineTuneRow,
     Results,
     TargetLabels,
+    apply_label_budget,
     run_experiment,
 )
+from dadyn.experiment.budget import check_budget
 from dadyn.train import TrainConfig
+from tests.method.toy import toy_cli_args
 
 FAST = ExperimentConfig(train=TrainConfig(epochs=2, batch_size=128))
 RATE = 50.0
@@ -189,3 +194,94 @@ def test_fine_tunes_without_validation_labels_are_skipped(toy_data) -> None:
         r.name: "no labelled target validation windows to stop the fine-tune on" for r in fine_tunes
     }
     assert res.dataset_summary["label_budget"]["val"]["labelled_windows"] == 0
+
+
+def _budget(minutes: float | None, val_minutes: float | None = None) -> ExperimentConfig:
+    labels = TargetLabels(minutes=minutes, val_minutes=val_minutes)
+    return FAST.model_copy(update={"target_labels": labels})
+
+
+def _samples(toy_recordings, split: str) -> int:
+    """The toy target's samples in ``split``, counted from its recordings."""
+    return sum(len(r.table) for r in toy_recordings[1] if r.meta.split == split)
+
+
+def test_a_budget_over_the_labelled_training_minutes_is_refused(toy_data, toy_recordings) -> None:
+    n = _samples(toy_recordings, "train")
+    minutes = n / RATE / 60
+    with pytest.raises(ValueError) as err:
+        apply_label_budget(_budget(minutes + 0.5), toy_data)
+    assert str(err.value) == (
+        f"microcat: a training label budget of {minutes + 0.5:g} min (--target-minutes) is more "
+        f"than the {minutes:g} min of labelled training recordings it has ({n} samples at 50 "
+        f"Hz); give at most {minutes:g}, or leave --target-minutes out to keep every label"
+    )
+    cut, report = apply_label_budget(_budget(minutes), toy_data)
+    torch.testing.assert_close(cut.target.splits["train"].y(), toy_data.target.splits["train"].y())
+    assert report["train"]["labelled_minutes"] == pytest.approx(minutes)
+
+
+def test_a_validation_budget_over_what_there_is_is_refused(toy_data, toy_recordings) -> None:
+    n = _samples(toy_recordings, "val")
+    minutes = n / RATE / 60
+    with pytest.raises(ValueError) as err:
+        apply_label_budget(_budget(0.3, minutes + 0.1), toy_data)
+    assert str(err.value) == (
+        f"microcat: a validation label budget of {minutes + 0.1:g} min (--target-val-minutes) "
+        f"is more than the {minutes:g} min of labelled validation recordings it has ({n} "
+        f"samples at 50 Hz); give at most {minutes:g}, or leave --target-val-minutes out to "
+        "keep every label"
+    )
+
+
+def test_a_budget_on_a_target_without_labels_is_refused(toy_data) -> None:
+    ws = toy_data.target.splits["train"]
+    bare = dataclasses.replace(ws, targets=torch.full_like(ws.targets, float("nan")))
+    splits = {**toy_data.target.splits, "train": bare}
+    data = dataclasses.replace(toy_data, target=dataclasses.replace(toy_data.target, splits=splits))
+    with pytest.raises(ValueError) as err:
+        apply_label_budget(_budget(0.3), data)
+    assert str(err.value) == (
+        "microcat: a training label budget of 0.3 min (--target-minutes), but its training "
+        "recordings (1 min) hold no labels; give --target-minutes 0, or add labelled "
+        "recordings (vx, vy, wz, or camera poses)"
+    )
+    apply_label_budget(_budget(0), data)
+
+
+def test_a_negative_budget_names_the_robot(toy_data) -> None:
+    with pytest.raises(ValueError, match=r"^microcat: the validation label budget must be ≥ 0 "):
+        check_budget(toy_data.target.splits["val"], -0.5, robot="microcat", split="val")
+
+
+class _Events:
+    def __init__(self) -> None:
+        self.stages: list[str] = []
+
+    def start(self, stage: str, total: int) -> None:
+        self.stages.append(stage)
+
+    def advance(self, stage: str, metrics: dict[str, float] | None = None) -> None:
+        self.stages.append(stage)
+
+    def end(self, stage: str) -> None:
+        self.stages.append(stage)
+
+
+def test_the_budget_is_refused_before_any_training(toy_data) -> None:
+    events = _Events()
+    with pytest.raises(ValueError, match="more than the 1 min of labelled training"):
+        run_experiment(_budget(3.0), data=toy_data, rows=PAPER_ROWS, reporter=events)
+    assert events.stages == []
+
+
+def test_the_run_command_refuses_the_budget_in_one_line(data_dirs, tmp_path) -> None:
+    args = ["run", *toy_cli_args(data_dirs, tmp_path / "r"), "--target-minutes", "2"]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 1
+    assert res.stderr.strip() == (
+        "error: microcat: a training label budget of 2 min (--target-minutes) is more than the "
+        "1 min of labelled training recordings it has (3000 samples at 50 Hz); give at most 1, "
+        "or leave --target-minutes out to keep every label"
+    )
+    assert not (tmp_path / "r" / "results.json").exists()
