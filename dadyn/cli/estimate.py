@@ -1,23 +1,38 @@
 """``dadyn estimate FILE --input LOG [--mapping MAP.toml] --out PRED.csv|parquet``: an exported
-model over a whole log, with its errors against the log's labels and poses when it has them."""
+model over a whole log, with its errors against the log's labels (at every sample, and at the
+windows the run scored) and poses when it has them."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from dadyn.cli.errors import CliError
 
+if TYPE_CHECKING:
+    from dadyn.export.estimate import Estimate
+    from dadyn.export.metadata import ExportMeta
 
-def _metrics_line(metrics: dict[str, float]) -> str:
+
+def _metrics_line(what: str, metrics: dict[str, float]) -> str:
     units = {"vx": "m/s", "vy": "m/s", "wz": "rad/s"}
     parts = [
         f"{c} RMSE {metrics[f'rmse_{c}']:.4g} MAE {metrics[f'mae_{c}']:.4g} {u}"
         for c, u in units.items()
     ]
-    return "against the log's labels: " + "; ".join(parts)
+    return f"{what}: " + "; ".join(parts)
+
+
+def _windows_what(result: Estimate, meta: ExportMeta) -> str:
+    """How the run's windows were cut, and how many of them were scored."""
+    scored, labelled = len(result.window_ends), result.labelled_windows
+    count = f"{scored} windows" if scored == labelled else f"{scored} of {labelled} windows"
+    return (
+        f"at the run's windows ({meta.window_length} samples every {meta.window_stride}, "
+        f"label at the last; {count})"
+    )
 
 
 def estimate(
@@ -52,7 +67,9 @@ def estimate(
     n = len(result.table())
     typer.echo(f"{n} of {len(result.time)} samples estimated by {est.meta.model!r}: {out}")
     if result.metrics is not None:
-        typer.echo(_metrics_line(result.metrics))
+        typer.echo(_metrics_line("against the log's labels", result.metrics))
+    if result.window_metrics is not None:
+        typer.echo(_metrics_line(_windows_what(result, est.meta), result.window_metrics))
     if result.track is not None:
         track = result.track
         where = plot or out.with_name(out.stem + "_trajectory.png")

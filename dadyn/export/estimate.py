@@ -7,7 +7,7 @@ reads (CSV, Parquet, ROS bag, MCAP), converted by the importer pipeline first.
 from __future__ import annotations
 
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +20,7 @@ from dadyn.evaluate import component_metrics
 from dadyn.export.dead_reckoning import Track, dead_reckon, has_poses
 from dadyn.export.errors import InputMismatchError
 from dadyn.export.estimator import Estimator
+from dadyn.export.metadata import ExportMeta
 
 RATE_TOLERANCE = 0.01
 """Relative difference between a log's and the model's sample rates still accepted."""
@@ -81,6 +82,18 @@ def check_log(log: Log, est: Estimator) -> None:
         raise InputMismatchError(f"{log.source}: " + "; ".join(problems))
 
 
+def run_window_ends(n: int, meta: ExportMeta) -> np.ndarray:
+    """The last sample of each window the run cuts from an ``n``-sample recording: windows of
+    ``window_length`` starting every ``window_stride`` samples from the first, while the window
+    and the next one (``window_horizon`` later) both end inside the recording, as
+    :func:`dadyn.data.windows.make_window_set` cuts them. A window's label is its last
+    sample's."""
+    last_start = n - meta.window_length - meta.window_horizon
+    if last_start < 0:
+        return np.zeros(0, dtype=np.int64)
+    return np.arange(0, last_start + 1, meta.window_stride) + meta.window_length - 1
+
+
 @dataclass(frozen=True)
 class Estimate:
     """Per-sample estimates of a log, and what the log allowed to score them by."""
@@ -89,7 +102,15 @@ class Estimate:
     velocity: np.ndarray
     """(N, 3), NaN where no estimate (warm-up, gaps)."""
     metrics: dict[str, float] | None
+    """Errors over every sample with a label and an estimate."""
     track: Track | None
+    window_metrics: dict[str, float] | None = None
+    """Errors at the run's windows (:func:`run_window_ends`) with a label and an estimate: what
+    the run reports for the recording."""
+    window_ends: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    """The last sample of each window ``window_metrics`` scores."""
+    labelled_windows: int = 0
+    """The run's windows with a label, estimated or not."""
 
     def table(self) -> pd.DataFrame:
         """``time, vx, vy, wz`` at the samples with an estimate."""
@@ -99,24 +120,42 @@ class Estimate:
         return out
 
 
-def _metrics(table: pd.DataFrame, velocity: np.ndarray) -> dict[str, float] | None:
-    if not all(c in table.columns for c in LABEL_COLUMNS):
-        return None
-    truth = table[list(LABEL_COLUMNS)].to_numpy(float)
-    rows = np.isfinite(velocity).all(axis=1) & np.isfinite(truth).all(axis=1)
-    if not rows.any():
+def _scored(truth: np.ndarray, velocity: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """The ``rows`` with every label component and an estimate."""
+    ok = np.isfinite(truth[rows]).all(axis=1) & np.isfinite(velocity[rows]).all(axis=1)
+    return rows[ok]
+
+
+def _metrics(truth: np.ndarray, velocity: np.ndarray, rows: np.ndarray) -> dict[str, float] | None:
+    if not len(rows):
         return None
     return component_metrics(truth[rows], velocity[rows].astype(np.float64))
 
 
 def estimate_log(est: Estimator, log: Log) -> Estimate:
-    """Check ``log`` against the model, estimate every sample, score against its labels and
-    dead-reckon against its poses when it has them."""
+    """Check ``log`` against the model, estimate every sample, score against its labels (at
+    every sample, and at the run's windows) and dead-reckon against its poses when it has
+    them."""
     check_log(log, est)
-    velocity = est.estimate(log.table[est.columns].to_numpy(np.float64))
-    track = dead_reckon(log.table, velocity) if has_poses(log.table) else None
+    table = log.table
+    velocity = est.estimate(table[est.columns].to_numpy(np.float64))
+    track = dead_reckon(table, velocity) if has_poses(table) else None
+    time = table["time"].to_numpy(float)
+    if not all(c in table.columns for c in LABEL_COLUMNS):
+        return Estimate(time, velocity, None, track)
+    truth = table[list(LABEL_COLUMNS)].to_numpy(float)
+    every = _scored(truth, velocity, np.arange(len(table)))
+    ends = run_window_ends(len(table), est.meta)
+    labelled = ends[np.isfinite(truth[ends]).all(axis=1)]
+    windows = _scored(truth, velocity, labelled)
     return Estimate(
-        log.table["time"].to_numpy(float), velocity, _metrics(log.table, velocity), track
+        time,
+        velocity,
+        _metrics(truth, velocity, every),
+        track,
+        window_metrics=_metrics(truth, velocity, windows),
+        window_ends=windows,
+        labelled_windows=len(labelled),
     )
 
 

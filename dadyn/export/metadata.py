@@ -45,6 +45,19 @@ class ExportMeta(BaseModel):
     feature_names: list[str] = Field(description="the features built inside the graph")
     sample_rate: float = Field(gt=0, description="Hz")
     window_length: int = Field(gt=1, description="samples per input window")
+    window_stride: int = Field(
+        default=5,
+        gt=0,
+        description="samples between the starts of the windows the run scored (5, the run's "
+        "default, for exports written before this field)",
+    )
+    window_horizon: int = Field(
+        default=10,
+        gt=0,
+        description="samples from a window to the next one the autoencoder predicts; the run's "
+        "windows start at most window_length + window_horizon samples before a recording's end "
+        "(10, the run's default, for exports written before this field)",
+    )
     output_columns: list[str] = list(OUTPUT_COLUMNS)
     output_units: list[str] = list(OUTPUT_UNITS)
     scaler: str = Field(description="the run's scaler plugin, e.g. 'zscore'")

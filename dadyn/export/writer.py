@@ -43,6 +43,8 @@ def export_meta(row: RebuiltRow, fmt: Format) -> ExportMeta:
         feature_names=row.data.target.feature_names,
         sample_rate=row.sample_rate,
         window_length=row.config.window.length,
+        window_stride=row.config.window.stride,
+        window_horizon=row.config.window.horizon,
         scaler=row.config.scaler.name,
         label_scale=tuple(float(v) for v in row.data.target.scaling.label_scale),
         run_config_hash=config_hash(row.config_json),

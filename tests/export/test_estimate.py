@@ -15,8 +15,12 @@ from typer.testing import CliRunner
 from dadyn.cli import app
 from dadyn.data.io import read_recording, write_recording
 from dadyn.data.recording import Recording
-from dadyn.export import Estimator
+from dadyn.data.windows import WindowConfig, make_window_set
+from dadyn.export import Estimator, ExportMeta
 from dadyn.export.dead_reckoning import dead_reckon
+from dadyn.export.estimate import estimate_log, read_log, run_window_ends
+from dadyn.export.metadata import parse_meta
+from dadyn.report.saved import load_run
 from tests.importers.factory import LAB_MAPPING, lab_log
 
 runner = CliRunner()
@@ -160,3 +164,90 @@ def test_not_an_export_is_refused_by_estimate(tmp_path: Path, data_dirs) -> None
     res = _estimate(fake, "--input", data_dirs[1] / "test-000.parquet", "--out", tmp_path / "p.csv")
     assert res.exit_code == 1
     assert res.stderr == f"error: {fake} is not a dadyn export: no m.onnx.json beside it\n"
+
+
+def _meta(**window: int) -> ExportMeta:
+    return ExportMeta(
+        format="onnx",
+        model="fake",
+        robot="toy",
+        input_columns=["gyro_z"],
+        input_units=["rad/s"],
+        feature_names=["gyro_z"],
+        sample_rate=50.0,
+        scaler="zscore",
+        label_scale=(1.0, 1.0, 1.0),
+        run_config_hash="0",
+        dadyn_version="0",
+        **window,
+    )
+
+
+@pytest.mark.parametrize(
+    ("n", "length", "stride", "horizon"), [(500, 50, 5, 10), (233, 20, 7, 3), (60, 50, 5, 10)]
+)
+def test_the_runs_windows_are_those_the_dataset_cuts(
+    n: int, length: int, stride: int, horizon: int
+) -> None:
+    config = WindowConfig(length=length, stride=stride, horizon=horizon)
+    sizes = (n, n + 3)
+    ws = make_window_set(
+        [np.zeros((k, 2)) for k in sizes],
+        [np.zeros((k, 3)) for k in sizes],
+        ["a", "b"],
+        action_columns=slice(1, 2),
+        domain=1,
+        config=config,
+    )
+    meta = _meta(window_length=length, window_stride=stride, window_horizon=horizon)
+    for k, size in enumerate(sizes):
+        first = sum(sizes[:k])
+        want = ws.starts[ws.recording == k].numpy() - first + length - 1
+        np.testing.assert_array_equal(run_window_ends(size, meta), want)
+    assert len(run_window_ends(length + horizon - 1, meta)) == 0
+
+
+def test_an_export_without_the_window_stride_reads_as_the_runs_default() -> None:
+    data = _meta(window_length=50).model_dump(mode="json")
+    del data["window_stride"], data["window_horizon"]
+    meta = parse_meta(json.dumps(data), "old.onnx.json")
+    assert (meta.window_stride, meta.window_horizon) == (
+        WindowConfig().stride,
+        WindowConfig().horizon,
+    )
+
+
+_WINDOW_LINE = re.compile(
+    r"at the run's windows \(50 samples every 5, label at the last; (\d+) windows\): "
+    r"vx RMSE (\S+) MAE \S+ m/s; vy RMSE (\S+) MAE \S+ m/s; wz RMSE (\S+) MAE"
+)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("row", ["AE source head", "source-only"])
+def test_estimate_on_the_test_recordings_reproduces_the_runs_rmse(
+    exported, run_dir, data_dirs, tmp_path, row: str
+) -> None:
+    """The mean over the run's test recordings of `dadyn estimate`'s RMSE at the run's windows
+    is the run's results.csv RMSE of that row, to 4 decimal digits."""
+    run = load_run(run_dir)
+    table = pd.read_csv(run_dir / "results.csv").set_index("model")
+    model = exported[(row, "onnx")]
+    est = Estimator.load(model)
+    keys = ("rmse_vx", "rmse_vy", "rmse_wz")
+    per_recording: dict[str, list[float]] = {k: [] for k in keys}
+    for rid in run.recordings:
+        log = data_dirs[1] / f"{rid}.parquet"
+        res = _estimate(model, "--input", log, "--out", tmp_path / f"{rid}.csv")
+        assert res.exit_code == 0, res.output
+        shown = _WINDOW_LINE.search(res.stdout)
+        assert shown is not None, res.stdout
+        result = estimate_log(est, read_log(log))
+        np.testing.assert_allclose(result.time[result.window_ends], run.time(rid), atol=1e-9)
+        assert int(shown.group(1)) == len(result.window_ends) == len(run.time(rid))
+        for key, text in zip(keys, shown.groups()[1:], strict=True):
+            assert text == f"{result.window_metrics[key]:.4g}"
+            per_recording[key].append(result.window_metrics[key])
+    assert len(per_recording["rmse_vx"]) == len(run.recordings) >= 2
+    for key in keys:
+        assert abs(np.mean(per_recording[key]) - table.loc[row, key]) < 0.5e-4, key

@@ -57,6 +57,8 @@ def test_metadata_describes_the_run(exported, run_dir) -> None:
     manifest = json.loads((run_dir / "manifest.json").read_text())
     assert meta["run_config_hash"] == config_hash(manifest["config"])
     assert meta["window_length"] == manifest["config"]["window"]["length"] == 50
+    assert meta["window_stride"] == manifest["config"]["window"]["stride"] == 5
+    assert meta["window_horizon"] == manifest["config"]["window"]["horizon"] == 10
     assert meta["sample_rate"] == 50.0
     assert meta["robot"] == "microcat"
     assert meta["opset"] == ONNX_OPSET
