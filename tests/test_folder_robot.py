@@ -142,11 +142,15 @@ def test_recordings_are_read_and_features_added(tmp_path: Path) -> None:
 
 
 def _import_lab(root: Path, robot: str, mapping: str, n_fins: int) -> None:
+    """Five lab logs imported into ``labs/<robot>``, each at its own fin frequency (the
+    scaler refuses a feature that is constant over the training recordings)."""
     folder = root / "labs" / robot
     (root / f"{robot}.toml").write_text(mapping)
     for k, split in enumerate(["train", "train", "val", "test", "test"]):
         log = root / f"{robot}-{k}.csv"
-        lab_log(600, seed=k + 10 * n_fins).to_csv(log, index=False)
+        frame = lab_log(600, seed=k + 10 * n_fins)
+        frame["freq_hz"] = 1.0 + 0.25 * k
+        frame.to_csv(log, index=False)
         res = runner.invoke(
             app,
             ["import", "csv", str(log), "--mapping", str(root / f"{robot}.toml"),
