@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import torch
@@ -17,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from torch import nn
 from torch.nn import functional as F
 
+from dadyn.checkpoint import Resumed, StageCheckpoint
 from dadyn.data.batches import PairedBatches
 from dadyn.data.windows import WindowSet
 from dadyn.models.aligner import Aligner
@@ -79,6 +81,36 @@ def make_adam(groups: list[dict], lr: float) -> torch.optim.Adam:
     return torch.optim.Adam(groups, lr=lr, fused=fused)
 
 
+def _resume(
+    checkpoint: StageCheckpoint | None,
+    modules: dict[str, nn.Module],
+    opt: torch.optim.Optimizer,
+    gen: torch.Generator,
+    history: History,
+) -> Resumed | None:
+    """Restore a stage from its checkpoint (its history into ``history``); None: none."""
+    if checkpoint is None:
+        return None
+    saved = checkpoint.begin(modules, opt, gen)
+    if saved is not None:
+        history.losses = saved.history
+    return saved
+
+
+def _start(
+    reporter: Reporter, stage: str, epochs: int, history: History, saved: Resumed | None
+) -> int:
+    """Start the stage's progress, replaying the epochs a checkpoint restored (so that the
+    reporter sees what an uninterrupted run shows); the first epoch left to train."""
+    reporter.start(stage, epochs)
+    done = 0 if saved is None else saved.epoch
+    for k in range(done):
+        reporter.advance(stage, {name: v[k] for name, v in history.losses.items() if len(v) > k})
+    if saved is not None and (saved.finished or saved.extra.get("stop")):
+        return epochs
+    return done
+
+
 def _cycled_permutation(n: int, total: int, gen: torch.Generator) -> torch.Tensor:
     reps = math.ceil(total / n)
     return torch.cat([torch.randperm(n, generator=gen) for _ in range(reps)])[:total]
@@ -138,12 +170,14 @@ def train_autoencoder(
     seed: int,
     reporter: Reporter | None = None,
     stage: str = "autoencoder",
+    checkpoint: StageCheckpoint | None = None,
 ) -> History:
     """Minimise ``L_recon + λ_dyn·L_dyn + λ_align·L_align`` over both robots' windows.
 
     Every batch holds half source and half target windows; an epoch is one pass over the
     larger robot's windows (the smaller one is cycled). The loss terms are
-    those of :func:`autoencoder_losses`.
+    those of :func:`autoencoder_losses`. With a ``checkpoint`` the stage is saved after every
+    epoch and resumes from it (a finished stage is loaded, not trained).
     """
     reporter = reporter or NullReporter()
     gen = torch.Generator().manual_seed(seed)
@@ -157,10 +191,11 @@ def train_autoencoder(
     steps = math.ceil(max(len(source), len(target)) / half)
     total = config.epochs * steps
     history = History()
-    reporter.start(stage, config.epochs)
+    saved = _resume(checkpoint, {"model": model, "aligner": aligner}, opt, gen, history)
+    first = _start(reporter, stage, config.epochs, history, saved)
     model.train()
     aligner.train()
-    for epoch in range(config.epochs):
+    for epoch in range(first, config.epochs):
         perm_s = _cycled_permutation(len(source), steps * half, gen)
         perm_t = _cycled_permutation(len(target), steps * half, gen)
         sums = {"recon": 0.0, "dyn": 0.0, "align": 0.0, "total": 0.0}
@@ -185,6 +220,8 @@ def train_autoencoder(
         history.add(sums, steps)
         for k, v in aligner.stats.items():
             history.losses.setdefault(f"aligner_{k}", []).append(float(v))
+        if checkpoint is not None:
+            checkpoint.save(epoch + 1, history.losses, finished=epoch + 1 == config.epochs)
         reporter.advance(stage, history.last())
     reporter.end(stage)
     model.eval()
@@ -272,6 +309,7 @@ def train_regressor(
     stage: str = "regressor",
     label_scales: list[torch.Tensor] | None = None,
     tune: FineTune | None = None,
+    checkpoint: StageCheckpoint | None = None,
 ) -> tuple[History, LabelScaler]:
     """Train a supervised baseline on the labelled windows of ``sets`` (MSE, standardised
     labels); an epoch is one pass over all of them.
@@ -279,7 +317,7 @@ def train_regressor(
     ``label_scales`` (one (3,) tensor per set) divides each set's labels first, e.g. to train
     on dimensionless velocities; predictions are then in those units. ``tune`` fine-tunes
     (:class:`FineTune`); with early stopping the history has ``val_mse`` per epoch and the
-    model ends with the best epoch's weights.
+    model ends with the best epoch's weights. ``checkpoint``: as in :func:`train_autoencoder`.
     """
     reporter = reporter or NullReporter()
     tune = tune or FineTune()
@@ -299,9 +337,12 @@ def train_regressor(
     n = len(owner)
     steps = math.ceil(n / config.batch_size)
     history = History()
-    reporter.start(stage, config.epochs)
+    saved = _resume(checkpoint, {"model": model}, opt, gen, history)
+    if saved is not None:
+        stopper.load_state_dict(saved.extra)
+    first = _start(reporter, stage, config.epochs, history, saved)
     model.train()
-    for epoch in range(config.epochs):
+    for epoch in range(first, config.epochs):
         perm = torch.randperm(n, generator=gen)
         total = 0.0
         for step in range(steps):
@@ -323,12 +364,16 @@ def train_regressor(
             total += loss.item()
         history.add({"mse": total}, steps)
         stop = stopper.after_epoch(history, epoch)
+        if checkpoint is not None:
+            checkpoint.save(epoch + 1, history.losses, extra=stopper.state_dict(stop))
         reporter.advance(stage, history.last())
         if stop:
             break
     reporter.end(stage)
     stopper.restore()
     model.eval()
+    if checkpoint is not None:
+        checkpoint.save(len(history.losses["mse"]), history.losses, finished=True)
     return history, scaler
 
 
@@ -361,6 +406,22 @@ class _Stopper:
             self.best, self.best_epoch = mse, epoch
             self.state = {k: v.detach().clone() for k, v in self.model.state_dict().items()}
         return epoch - self.best_epoch >= self.rule.patience
+
+    def state_dict(self, stop: bool) -> dict[str, Any]:
+        """What the next epoch needs of the stopper (and whether training has stopped), for a
+        checkpoint."""
+        return {
+            "best": self.best,
+            "best_epoch": self.best_epoch,
+            "weights": self.state,
+            "stop": stop,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`state_dict`'s state (nothing for a finished stage's checkpoint)."""
+        if "best" in state:
+            self.best, self.best_epoch = float(state["best"]), int(state["best_epoch"])
+            self.state = state["weights"]
 
     def restore(self) -> None:
         if self.state is not None:

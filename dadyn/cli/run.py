@@ -14,7 +14,7 @@ from dadyn.cli.progress import RichReporter
 
 if TYPE_CHECKING:
     from dadyn.data.dataset import TransferDataset
-    from dadyn.experiment import ExperimentConfig
+    from dadyn.experiment import ExperimentConfig, Results
 
 ConfigOpt = Annotated[
     Path | None, typer.Option("--config", help="Experiment config (TOML, JSON or YAML).")
@@ -33,11 +33,21 @@ ScalerOpt = Annotated[
     str | None, typer.Option(help="Scaler plugin (default zscore; similarity: dimensionless).")
 ]
 EpochsOpt = Annotated[int | None, typer.Option(help="Training epochs (default 50).")]
+ResumeOpt = Annotated[
+    bool,
+    typer.Option(
+        help="Continue an interrupted run in its folder from its per-epoch checkpoints (the "
+        "same config; the same final numbers as an uninterrupted run)."
+    ),
+]
 
 
-def _run_dir(cfg: ExperimentConfig, out: Path | None, force: bool) -> tuple[Path, str, str]:
+def _run_dir(
+    cfg: ExperimentConfig, out: Path | None, force: bool, resume: bool
+) -> tuple[Path, str, str]:
     """The run folder and the two robots' display names; refuses a folder with a complete
-    run (an interrupted run's folder, without the completion marker, is rewritten)."""
+    run (an interrupted run's folder, without the completion marker, is rewritten, or
+    continued with ``resume``)."""
     from dadyn.folder_robot import resolve_robot, robot_label
     from dadyn.report.run_folder import is_complete
 
@@ -46,9 +56,32 @@ def _run_dir(cfg: ExperimentConfig, out: Path | None, force: bool) -> tuple[Path
     run_dir = out or Path("runs") / (
         f"{src}-to-{tgt}-{cfg.aligner.name}-{cfg.encoder.name}-seed{cfg.seed}"
     )
+    if resume and force:
+        raise CliError(
+            "--resume continues an unfinished run and --force starts one over; give one of them"
+        )
+    if resume and is_complete(run_dir):
+        raise CliError(
+            f"{run_dir} holds a complete run: nothing to resume; pass --force without --resume "
+            "to overwrite it"
+        )
     if not force and is_complete(run_dir):
         raise FileExistsError(f"{run_dir} already holds results; pass --force to overwrite")
     return run_dir, src, tgt
+
+
+def _start_over(folder: Path) -> None:
+    """Remove an interrupted run's checkpoints (with a warning): a run without --resume
+    trains from the start."""
+    from dadyn.checkpoint import remove_checkpoints
+
+    if folder.exists():
+        typer.echo(
+            f"warning: {folder}: the interrupted run's checkpoints are removed and training "
+            "starts over (--resume continues from them)",
+            err=True,
+        )
+        remove_checkpoints(folder)
 
 
 MIN_TRAIN_WINDOWS = 16
@@ -78,17 +111,48 @@ def _check_windows(cfg: ExperimentConfig, data: TransferDataset) -> None:
             )
 
 
+def _train(cfg: ExperimentConfig, run_dir: Path, reporter: RichReporter, resume: bool) -> Results:
+    """Run the experiment with per-epoch checkpoints in the run folder: those of the same
+    config continued with ``resume`` (another config is refused before the data are loaded),
+    else any there removed first."""
+    from dadyn.checkpoint import CHECKPOINT_DIR, check_resumable
+    from dadyn.experiment import load_dataset, run_experiment
+
+    checkpoints = run_dir / CHECKPOINT_DIR
+    if resume:
+        check_resumable(checkpoints, cfg.model_dump(mode="json"))
+    data = load_dataset(cfg)
+    _check_windows(cfg, data)
+    if not resume:
+        _start_over(checkpoints)
+    return run_experiment(cfg, data=data, reporter=reporter, checkpoint_dir=checkpoints)
+
+
 def _interrupted(reporter: RichReporter, run_dir: Path, writing: bool) -> Interrupted:
-    """What Ctrl-C left: nothing during training; an unfinished folder during writing."""
+    """What Ctrl-C left: the checkpoints of the epochs done during training (nothing before
+    the first); an unfinished folder during writing."""
+    from dadyn.checkpoint import CHECKPOINT_DIR, has_checkpoints
     from dadyn.report.run_folder import COMPLETE_FILE
 
+    kept = has_checkpoints(run_dir / CHECKPOINT_DIR)
+    resume = "; the same command with --resume continues from them"
     if writing:
         return Interrupted(
             f"interrupted while writing {run_dir}; the folder is unfinished (no "
             f"{COMPLETE_FILE}), and the same command rewrites it without --force"
+            + (
+                f" (with --resume, from the checkpoints in {run_dir / CHECKPOINT_DIR})"
+                if kept
+                else ""
+            )
         )
-    where = reporter.where()
-    return Interrupted(f"interrupted {where or 'while loading the data'}; nothing written")
+    where = reporter.where() or "while loading the data"
+    if kept:
+        return Interrupted(
+            f"interrupted {where}; checkpoints of the finished epochs kept in "
+            f"{run_dir / CHECKPOINT_DIR}{resume}"
+        )
+    return Interrupted(f"interrupted {where}; nothing written")
 
 
 def run(
@@ -123,13 +187,13 @@ def run(
     ] = None,
     cache_dir: CacheOpt = None,
     force: Annotated[bool, typer.Option(help="Overwrite results in the run folder.")] = False,
+    resume: ResumeOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Train the paper's five models and score them on the target's test recordings."""
     import time
 
     from dadyn.config_file import experiment_config
-    from dadyn.experiment import load_dataset, run_experiment
     from dadyn.report.run_folder import write_run
     from dadyn.report.tables import rich_table
 
@@ -148,15 +212,13 @@ def run(
         "rows": rows,
     }
     cfg = experiment_config(config, flags, override or [], cache_dir=cache_dir)
-    run_dir, src_label, tgt_label = _run_dir(cfg, out, force)
+    run_dir, src_label, tgt_label = _run_dir(cfg, out, force, resume)
     started = time.perf_counter()
     reporter = RichReporter(console, quiet=quiet)
     writing = False
     try:
         with output_lock(run_dir), reporter:
-            data = load_dataset(cfg)
-            _check_windows(cfg, data)
-            results = run_experiment(cfg, data=data, reporter=reporter)
+            results = _train(cfg, run_dir, reporter, resume)
             wall = time.perf_counter() - started
             writing = True
             write_run(results, run_dir, force=force, wall_time=wall)

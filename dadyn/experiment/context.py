@@ -13,6 +13,7 @@ from typing import Literal
 import numpy as np
 import torch
 
+from dadyn.checkpoint import Checkpointer, StageCheckpoint
 from dadyn.data.dataset import TransferDataset
 from dadyn.data.windows import WindowSet
 from dadyn.experiment.config import ExperimentConfig
@@ -82,6 +83,9 @@ class RowContext:
     label_scales
         The (3,) label divisors of the source and of the target (ones for SI labels): heads
         learn labels divided by their robot's, predictions are in those units.
+    checkpoints
+        Where each training stage saves its per-epoch checkpoint and resumes from it (None:
+        no checkpoints).
     """
 
     config: ExperimentConfig
@@ -89,6 +93,7 @@ class RowContext:
     reporter: Reporter
     label_scales: dict[Domain, np.ndarray]
     trained: TrainedAutoencoder | None = None
+    checkpoints: Checkpointer | None = None
     cache: dict[object, object] = field(default_factory=dict, repr=False)
     """What rows share beyond the autoencoder, by a key of their choosing (e.g. a pre-trained
     baseline that several fine-tunes start from)."""
@@ -109,6 +114,10 @@ class RowContext:
         """The label divisor of the robot ``windows`` come from."""
         return torch.from_numpy(self.label_scales["source" if windows.domain == 0 else "target"])
 
+    def checkpoint(self, stage: str) -> StageCheckpoint | None:
+        """The checkpoint of training stage ``stage``, when the run keeps checkpoints."""
+        return None if self.checkpoints is None else self.checkpoints.stage(stage)
+
     def autoencoder(self) -> TrainedAutoencoder:
         """The autoencoder trained on both robots' training windows (trained on first call)."""
         if self.trained is None:
@@ -123,6 +132,7 @@ class RowContext:
                 seed=self.config.seed,
                 reporter=self.reporter,
                 stage=AUTOENCODER,
+                checkpoint=self.checkpoint(AUTOENCODER),
             )
             self.trained = TrainedAutoencoder(model=model, aligner=aligner, history=history)
         return self.trained

@@ -116,9 +116,11 @@ def _trained(
     seed_offset: int,
     weights: tuple[float, ...] | None,
     stage: str,
+    checkpoint: str | None = None,
 ) -> tuple[Regressor, History, LabelScaler]:
     """A baseline trained on ``trains_on``'s labels under torch seed ``seed + seed_offset``,
-    trained once per run and key (so a fine-tune starts from the very network of its row)."""
+    trained once per run and key (so a fine-tune starts from the very network of its row);
+    its checkpoint is ``checkpoint`` (default ``stage``)."""
     key = ("regressor", trains_on, seed_offset, weights)
     if key not in ctx.cache:
         seed = ctx.config.seed + seed_offset
@@ -134,6 +136,7 @@ def _trained(
             stage=stage,
             label_scales=[ctx.divisor(ws) for ws in sets],
             tune=None if weights is None else FineTune(set_weights=list(weights)),
+            checkpoint=ctx.checkpoint(checkpoint or stage),
         )
         ctx.cache[key] = (model, history, scaler)
     return ctx.cache[key]  # type: ignore[return-value]
@@ -195,7 +198,9 @@ class FineTuneRow(RowSpec):
         return super().missing(ctx)
 
     def fit(self, ctx: RowContext) -> FittedRow:
-        base, _, scaler = _trained(ctx, self.pretrain_on, self.seed_offset, None, self.name)
+        base, _, scaler = _trained(
+            ctx, self.pretrain_on, self.seed_offset, None, self.name, f"{self.name}: pre-training"
+        )
         model = copy.deepcopy(base)
         sets = ctx.windows(self.trains_on, "train")
         val = ctx.windows(self.trains_on, "val")
@@ -217,6 +222,7 @@ class FineTuneRow(RowSpec):
                     val, self.patience, label_scales=[ctx.divisor(ws) for ws in val]
                 ),
             ),
+            checkpoint=ctx.checkpoint(self.name),
         )
         best = int(np.argmin(history.losses["val_mse"])) + 1
         return FittedRow(

@@ -5,12 +5,14 @@ from __future__ import annotations
 import random
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 import torch
 
+from dadyn.checkpoint import Checkpointer
 from dadyn.data.dataset import TransferDataset, build_dataset
 from dadyn.data.windows import WindowSet
 from dadyn.evaluate import average_over_recordings, evaluate_recordings
@@ -170,12 +172,24 @@ def _add_row(
     return evaluate_recordings(name, predict, test)
 
 
+def _checkpointer(directory: Path, config: ExperimentConfig, data: TransferDataset) -> Checkpointer:
+    """The run's checkpoints in ``directory``, for its config and data (recordings, window
+    counts and fitted scalings: checkpoints of changed data are not resumed)."""
+    fingerprint = {
+        "config": config.model_dump(mode="json"),
+        "data": _summary(data),
+        "scaling": scaling_summary(config, data),
+    }
+    return Checkpointer.open(Path(directory), fingerprint)
+
+
 def run_experiment(
     config: ExperimentConfig,
     *,
     data: TransferDataset | None = None,
     reporter: Reporter | None = None,
     rows: Sequence[RowSpec] | None = None,
+    checkpoint_dir: Path | None = None,
 ) -> Results:
     """Fit each of ``rows`` (by default the list ``config.rows`` names: the paper's Table I)
     in turn and score it on each target test recording.
@@ -186,6 +200,12 @@ def run_experiment(
     cannot be fitted under that budget (:meth:`RowSpec.missing`, e.g. target-only with no
     target minutes) is left out of the table, with its reason in
     ``dataset_summary["skipped_rows"]``.
+
+    With ``checkpoint_dir`` every training stage saves a checkpoint there after each epoch
+    (:mod:`dadyn.checkpoint`), and a run of the same config on the same data resumes from
+    them, ending with the same numbers as an uninterrupted run; checkpoints of another config
+    or other data there are removed first. The caller removes them once the results are
+    written (:func:`~dadyn.report.run_folder.write_run` does).
     """
     rows = ROW_SETS[config.rows] if rows is None else rows
     _check_rows(rows)
@@ -202,7 +222,11 @@ def run_experiment(
     test = data.target.splits["test"]
     scales = label_scales(data)
     ctx = RowContext(
-        config=config, data=data, reporter=reporter or NullReporter(), label_scales=scales
+        config=config,
+        data=data,
+        reporter=reporter or NullReporter(),
+        label_scales=scales,
+        checkpoints=None if checkpoint_dir is None else _checkpointer(checkpoint_dir, config, data),
     )
     res = Results(config, pd.DataFrame(), pd.DataFrame(), {}, {}, {})
     skipped = {spec.name: why for spec in rows if (why := spec.missing(ctx)) is not None}

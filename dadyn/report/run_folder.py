@@ -3,7 +3,10 @@
 The plots and reports derived from them (``plots/``, ``report.md``, ``report.html``) are then
 rendered from the written files (:mod:`dadyn.report.render`); they are always replaced.
 :data:`COMPLETE_FILE` is written last of all: a folder without it is an interrupted run's,
-which a rerun rewrites without ``--force``; a complete one is only replaced with ``--force``.
+which a rerun rewrites without ``--force`` (or continues from its checkpoints with
+``--resume``); a complete one is only replaced with ``--force``. The training checkpoints
+(:data:`~dadyn.checkpoint.CHECKPOINT_DIR`) are removed just before the marker: a complete run
+has nothing left to resume.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import numpy as np
 import torch
 
 from dadyn.atomic import atomic_write_bytes, atomic_write_text, exists_error
+from dadyn.checkpoint import CHECKPOINT_DIR, remove_checkpoints
 from dadyn.experiment import Results
 from dadyn.report.manifest import manifest
 from dadyn.report.render import render_report
@@ -46,9 +50,10 @@ def is_complete(out: Path) -> bool:
 def write_run(results: Results, out: Path, *, force: bool = False, wall_time: float = 0.0) -> Path:
     """Write table, per-recording metrics, predictions, weights and manifest into ``out``.
 
-    Then render the plots and reports from the written files (:func:`render_report`), and
-    last the completion marker :data:`COMPLETE_FILE`. A folder without the marker (an
-    interrupted run's) is rewritten; a complete one only with ``force``.
+    Then render the plots and reports from the written files (:func:`render_report`), remove
+    the training checkpoints, and last write the completion marker :data:`COMPLETE_FILE`. A
+    folder without the marker (an interrupted run's) is rewritten; a complete one only with
+    ``force``.
 
     Raises
     ------
@@ -100,6 +105,7 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
     man = manifest(cfg, seed=results.config.seed, extra={"wall_time_s": wall_time})
     atomic_write_text(out / "manifest.json", json.dumps(man, indent=2) + "\n", force=True)
     render_report(out)
+    remove_checkpoints(out / CHECKPOINT_DIR)
     done = {
         "files": sorted(
             str(p.relative_to(out))
