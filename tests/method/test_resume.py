@@ -382,10 +382,12 @@ def test_run_resume_continues_an_interrupted_run(
 def test_a_killed_run_resumes_to_the_same_files(data_dirs, reference_run, tmp_path: Path) -> None:
     """``kill -9`` of ``dadyn run`` once the autoencoder has a checkpoint: the folder has no
     completion marker, and ``--resume`` (taking over the dead process's lock) writes the
-    files of the uninterrupted run."""
+    files of the uninterrupted run (both on one torch thread, as the tests run)."""
     out = tmp_path / "run"
     args = _args(data_dirs, out)
-    proc = subprocess.Popen([sys.executable, "-m", "dadyn", *args], env={**os.environ})
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "dadyn", *args], env={**os.environ, "OMP_NUM_THREADS": "1"}
+    )
     ckpt = out / CHECKPOINT_DIR / "autoencoder.pt"
     deadline = time.monotonic() + 300
     while not ckpt.exists() and proc.poll() is None and time.monotonic() < deadline:
