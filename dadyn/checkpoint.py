@@ -297,21 +297,25 @@ class Checkpointer:
         """The checkpoints in ``directory`` of the run ``fingerprint`` describes (its config
         and data, as JSON).
 
-        Checkpoints saved there for the same fingerprint are resumed. Any others are removed,
-        with a :class:`CheckpointWarning` naming the first differing key, and the run starts
-        over.
+        Checkpoints saved there for the same fingerprint are resumed. Any others (or those of
+        an unreadable :data:`RUN_FILE`) are removed, with a :class:`CheckpointWarning` naming
+        the first differing key, and the run starts over.
         """
         fingerprint = _json(fingerprint)
-        saved = _read_run(directory)
-        if saved is not None and (key := first_difference(fingerprint, saved)) is not None:
+        try:
+            saved = _read_run(directory)
+            why = None if saved is None else first_difference(fingerprint, saved)
+            why = why and f"{why} differs"
+        except CheckpointError:
+            saved, why = None, f"{RUN_FILE} cannot be read"
+        if why is not None:
             warnings.warn(
                 CheckpointWarning(
-                    f"{directory}: checkpoints of another run ({key} differs) removed; "
-                    "training starts over"
+                    f"{directory}: checkpoints of another run ({why}) removed; training starts over"
                 ),
                 stacklevel=2,
             )
-        if saved != fingerprint:
+        if saved is None or why is not None:
             remove_checkpoints(directory)
             directory.mkdir(parents=True, exist_ok=True)
             atomic_write_text(directory / RUN_FILE, json.dumps(fingerprint, indent=2) + "\n")

@@ -225,6 +225,13 @@ def test_checkpoints_of_another_run_are_removed_with_a_warning(tmp_path: Path) -
     assert sorted(p.name for p in tmp_path.iterdir()) == [RUN_FILE]
     saved = json.loads((tmp_path / RUN_FILE).read_text())
     assert saved["config"]["train"]["epochs"] == 3
+    (tmp_path / "autoencoder.pt").write_bytes(b"kept")
+    Checkpointer.open(tmp_path, {"config": {"seed": 0, "train": {"epochs": 3}}})
+    assert (tmp_path / "autoencoder.pt").read_bytes() == b"kept"
+    (tmp_path / RUN_FILE).write_text("{half")
+    with pytest.warns(CheckpointWarning, match=rf"\({RUN_FILE} cannot be read\) removed"):
+        Checkpointer.open(tmp_path, {"config": {"seed": 0}})
+    assert sorted(p.name for p in tmp_path.iterdir()) == [RUN_FILE]
 
 
 def test_a_damaged_or_foreign_checkpoint_is_one_line(tmp_path: Path) -> None:
@@ -263,6 +270,7 @@ def test_first_difference_names_the_first_differing_key() -> None:
     assert first_difference(here, {k: v for k, v in here.items() if k != "rows"}) == "rows"
     assert first_difference({"a": 1}, {"a": 1, "b": 2}) == "b"
     assert first_difference({"s": float("nan")}, {"s": float("nan")}) is None
+    assert first_difference({"s": float("nan")}, {"s": 1.0}) == "s"
 
 
 def test_resuming_another_config_names_the_key(tmp_path: Path) -> None:
