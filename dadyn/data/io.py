@@ -8,16 +8,19 @@ naming the file.
 
 from __future__ import annotations
 
+import csv
 import json
 from collections import defaultdict
 from pathlib import Path
 from typing import TYPE_CHECKING
+from warnings import warn
 
 import pandas as pd
 import pyarrow as pa
 from pydantic import ValidationError
 
 from dadyn.atomic import atomic_path, exists_error
+from dadyn.data.ranges import RangeWarning
 from dadyn.data.recording import Recording, RecordingMeta
 from dadyn.data.validate import RecordingError, validate_recording
 from dadyn.errors import Issue, validation_issues
@@ -27,6 +30,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "TABLE_SUFFIXES",
+    "lines_text",
+    "ragged_csv_lines",
     "read_recording",
     "read_recording_folder",
     "read_sidecar",
@@ -40,6 +45,7 @@ _EXACT_CSV: dict[str, str] = (
     {} if int(pd.__version__.split(".")[0]) >= 3 else {"float_precision": "round_trip"}
 )
 """``read_csv`` options that parse every float64 exactly (pandas 3 does by default)."""
+_SHOWN_LINES = 5
 
 
 def sidecar_path(path: Path | str) -> Path:
@@ -78,13 +84,32 @@ def _json_kind(value: object) -> str:
     return "an array"
 
 
+class _RepeatedKey(ValueError):
+    """A JSON object that gives one key twice (``json`` would keep the last silently)."""
+
+    def __init__(self, key: str) -> None:
+        super().__init__(key)
+        self.key = key
+
+
+def _unique_keys(pairs: list[tuple[str, object]]) -> dict[str, object]:
+    """``json.loads``'s ``object_pairs_hook`` that refuses a key given twice."""
+    seen: set[str] = set()
+    for key, _ in pairs:
+        if key in seen:
+            raise _RepeatedKey(key)
+        seen.add(key)
+    return dict(pairs)
+
+
 def read_sidecar(path: Path | str) -> RecordingMeta:
     """Read and validate a sidecar JSON file.
 
     Raises
     ------
     RecordingError
-        The file is missing, not JSON, or not a valid :class:`RecordingMeta`; one problem per
+        The file is missing, not JSON, gives a key twice, or is not a valid
+        :class:`RecordingMeta`; one problem per
         invalid field, e.g. ``"runs/a.json: field 'sample_rate': Input should be greater than
         0 (got -1)"``.
     """
@@ -95,7 +120,11 @@ def read_sidecar(path: Path | str) -> RecordingMeta:
             Issue(source, None, "sidecar is missing (every table needs <stem>.json)")
         )
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = json.loads(path.read_text(encoding="utf-8"), object_pairs_hook=_unique_keys)
+    except _RepeatedKey as exc:
+        raise RecordingError(
+            Issue(source, f"field {exc.key!r}", "appears twice; give each field once")
+        ) from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise RecordingError(
             Issue(source, None, f"cannot read the sidecar: {_describe(exc)}")
@@ -113,18 +142,94 @@ def read_sidecar(path: Path | str) -> RecordingMeta:
         ) from exc
 
 
+def lines_text(lines: list[int]) -> str:
+    """``line 7``, ``lines 7, 9`` or ``lines 7, 9, 11, 12, 13 and 4 more``."""
+    if len(lines) == 1:
+        return f"line {lines[0]}"
+    more = len(lines) - _SHOWN_LINES
+    return f"lines {', '.join(map(str, lines[:_SHOWN_LINES]))}" + (
+        f" and {more} more" if more > 0 else ""
+    )
+
+
+def ragged_csv_lines(path: Path, n_fields: int) -> tuple[list[tuple[int, int]], list[int]]:
+    """(line, fields) of the CSV lines with fewer fields than ``n_fields`` (the header's), and
+    the lines with more; blank lines aside. Lines are the file's, the header being line 1."""
+    short: list[tuple[int, int]] = []
+    long: list[int] = []
+    with path.open(newline="", encoding="utf-8", errors="replace") as handle:
+        reader = csv.reader(handle)
+        next(reader, None)
+        for row in reader:
+            if row and len(row) < n_fields:
+                short.append((reader.line_num, len(row)))
+            elif len(row) > n_fields:
+                long.append(reader.line_num)
+    return short, long
+
+
+def _csv_header(path: Path) -> list[str]:
+    """The header's fields as written (pandas renames repeated and empty ones)."""
+    with path.open(newline="", encoding="utf-8-sig") as handle:
+        return next(csv.reader(handle), [])
+
+
+def _csv_shape(path: Path, table: pd.DataFrame) -> pd.DataFrame:
+    """Refuse CSV lines with more or fewer fields than the header, which ``read_csv`` would
+    shift into other columns or fill with NaN; name the columns as the header does."""
+    source = str(path)
+    header = _csv_header(path)
+    short, long = ragged_csv_lines(path, len(header))
+    issues = []
+    if long:
+        issues.append(
+            Issue(
+                source,
+                lines_text(long),
+                f"more fields than the header's {len(header)}: a separator too many (a trailing "
+                "comma?) or a column without a name; the values after it would be shifted",
+            )
+        )
+    if short:
+        fields = ", ".join(str(n) for _, n in short[:_SHOWN_LINES])
+        issues.append(
+            Issue(
+                source,
+                lines_text([line for line, _ in short]),
+                f"fewer fields than the header's {len(header)} ({fields}): the line is cut short "
+                "(a truncated file?); its missing values cannot be told from NaN",
+            )
+        )
+    if issues:
+        raise RecordingError(issues)
+    if len(header) == table.shape[1]:
+        table.columns = header
+    return table
+
+
+def _index_as_columns(table: pd.DataFrame) -> pd.DataFrame:
+    """A Parquet table with a fresh ``RangeIndex``: an unnamed range index (pandas' default,
+    also after slicing) is dropped; any other index the file stores becomes its first
+    column(s), so that it is validated (an unknown ``frame`` column) rather than hidden."""
+    index = table.index
+    if isinstance(index, pd.RangeIndex) and index.name is None:
+        return table if index.start == 0 and index.step == 1 else table.reset_index(drop=True)
+    return table.reset_index()
+
+
 def _read_table(path: Path) -> pd.DataFrame:
     kind = _table_format(path)
     if not path.is_file():
         raise RecordingError(Issue(str(path), None, "file not found"))
     try:
-        if kind == "csv":
-            return pd.read_csv(path, **_EXACT_CSV)
-        return pd.read_parquet(path, engine="pyarrow")
+        if kind == "parquet":
+            return _index_as_columns(pd.read_parquet(path, engine="pyarrow"))
+        table = pd.read_csv(path, **_EXACT_CSV)
     except _READ_ERRORS as exc:
         raise RecordingError(
             Issue(str(path), None, f"cannot read the {kind} table: {_describe(exc)}")
         ) from exc
+    return _csv_shape(path, table)
 
 
 def read_recording(
@@ -263,6 +368,7 @@ def read_recording_folder(
     descriptor: RobotDescriptor | None = None,
     validate: bool = True,
     robot_source: str | None = None,
+    warnings: list[Issue] | None = None,
 ) -> list[Recording]:
     """Read every recording in a folder (not its subfolders), sorted by recording id.
 
@@ -280,6 +386,10 @@ def read_recording_folder(
         Check every table.
     robot_source
         Where ``descriptor`` comes from (a ``robot.toml``), for messages.
+    warnings
+        Receives the range checks' warnings (see :mod:`dadyn.data.ranges`); when ``None``,
+        each is issued as a :class:`~dadyn.data.ranges.RangeWarning` (the CLI prints it as one
+        ``warning:`` line), so that a robot's recordings never lose them.
 
     Returns
     -------
@@ -309,21 +419,36 @@ def read_recording_folder(
         if len(owners) > 1
     ]
     recordings: list[tuple[Recording, Path]] = []
+    found: list[Issue] = []
     for table in tables:
         if len(by_sidecar[sidecar_path(table)]) > 1:
             continue
         try:
             rec = read_recording(
-                table, descriptor=descriptor, validate=validate, robot_source=robot_source
+                table,
+                descriptor=descriptor,
+                validate=validate,
+                warnings=found,
+                robot_source=robot_source,
             )
         except RecordingError as exc:
             problems.extend(exc.issues)
         else:
             recordings.append((rec, table))
     problems += _shared_ids(folder, recordings)
+    _hand_over(found, warnings)
     if problems:
         raise RecordingError(problems)
     return [rec for rec, _ in sorted(recordings, key=lambda item: item[0].recording_id)]
+
+
+def _hand_over(found: list[Issue], warnings: list[Issue] | None) -> None:
+    """Add the range checks' warnings to ``warnings``, or issue them as warnings."""
+    if warnings is not None:
+        warnings += found
+        return
+    for issue in found:
+        warn(str(issue), RangeWarning, stacklevel=3)
 
 
 def _folder_tables(folder: Path) -> list[Path]:

@@ -5,21 +5,24 @@ from __future__ import annotations
 import random
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 import torch
 
+from dadyn.checkpoint import Checkpointer
 from dadyn.data.dataset import TransferDataset, build_dataset
 from dadyn.data.windows import WindowSet
 from dadyn.evaluate import average_over_recordings, evaluate_recordings
 from dadyn.experiment.budget import apply_label_budget
 from dadyn.experiment.config import ExperimentConfig, resolve_config
-from dadyn.experiment.context import ALIGNER, AUTOENCODER, RowContext
+from dadyn.experiment.context import ALIGNER, AUTOENCODER, Domain, RowContext
 from dadyn.experiment.rows import ROW_SETS, FittedRow, RowSpec
 from dadyn.experiment.selection_inputs import selection_inputs
 from dadyn.progress import NullReporter, Reporter
+from dadyn.registry import registry
 from dadyn.train import History, encode
 
 
@@ -110,28 +113,32 @@ def load_dataset(config: ExperimentConfig) -> TransferDataset:
         source_robot=src,
         target_robot=tgt,
     )
+    scaler = registry("scalers").create(config.scaler.name, config.scaler.params)
     return build_dataset(
         src_recs,
         tgt_recs,
         window=config.window,
-        scaling=config.scaling,
+        scaler=scaler,
         source_name=src_name,
         target_name=tgt_name,
-        fin_lengths=(src.descriptor().mean_fin_length, tgt.descriptor().mean_fin_length),
+        descriptors=(src.descriptor(), tgt.descriptor()),
     )
 
 
-def label_scales(config: ExperimentConfig, data: TransferDataset) -> tuple[np.ndarray, np.ndarray]:
-    """The (source, target) label divisors the heads train with (ones for SI labels)."""
-    if config.label_scale == "si":
-        return np.ones(3, np.float32), np.ones(3, np.float32)
-    scales = (data.source.fin_tip_scale, data.target.fin_tip_scale)
-    if scales[0] is None or scales[1] is None:
-        raise ValueError(
-            "label_scale='fin-tip' needs both robots' fin lengths: build the dataset with "
-            "build_dataset(..., fin_lengths=(source, target))"
-        )
-    return scales[0], scales[1]
+def label_scales(data: TransferDataset) -> dict[Domain, np.ndarray]:
+    """The source's and the target's label divisors (ones for SI labels), from their
+    scalings: heads learn labels divided by their robot's, predictions are multiplied back
+    by the target's."""
+    return {"source": data.source.scaling.label_scale, "target": data.target.scaling.label_scale}
+
+
+def scaling_summary(config: ExperimentConfig, data: TransferDataset) -> dict[str, Any]:
+    """The scaler and both robots' fitted scalings, as written to ``results.json``."""
+    return {
+        "scaler": config.scaler.model_dump(mode="json"),
+        "source": data.source.scaling.to_dict(),
+        "target": data.target.scaling.to_dict(),
+    }
 
 
 def _check_rows(rows: Sequence[RowSpec]) -> None:
@@ -170,12 +177,24 @@ def _add_row(
     return evaluate_recordings(name, predict, test)
 
 
+def _checkpointer(directory: Path, config: ExperimentConfig, data: TransferDataset) -> Checkpointer:
+    """The run's checkpoints in ``directory``, for its config and data (recordings, window
+    counts and fitted scalings: checkpoints of changed data are not resumed)."""
+    fingerprint = {
+        "config": config.model_dump(mode="json"),
+        "data": _summary(data),
+        "scaling": scaling_summary(config, data),
+    }
+    return Checkpointer.open(Path(directory), fingerprint)
+
+
 def run_experiment(
     config: ExperimentConfig,
     *,
     data: TransferDataset | None = None,
     reporter: Reporter | None = None,
     rows: Sequence[RowSpec] | None = None,
+    checkpoint_dir: Path | None = None,
 ) -> Results:
     """Fit each of ``rows`` (by default the list ``config.rows`` names: the paper's Table I)
     in turn and score it on each target test recording.
@@ -186,6 +205,12 @@ def run_experiment(
     cannot be fitted under that budget (:meth:`RowSpec.missing`, e.g. target-only with no
     target minutes) is left out of the table, with its reason in
     ``dataset_summary["skipped_rows"]``.
+
+    With ``checkpoint_dir`` every training stage saves a checkpoint there after each epoch
+    (:mod:`dadyn.checkpoint`), and a run of the same config on the same data resumes from
+    them, ending with the same numbers as an uninterrupted run; checkpoints of another config
+    or other data there are removed first. The caller removes them once the results are
+    written (:func:`~dadyn.report.run_folder.write_run` does).
     """
     rows = ROW_SETS[config.rows] if rows is None else rows
     _check_rows(rows)
@@ -193,14 +218,20 @@ def run_experiment(
     seed_everything(config.seed)
     if data is None:
         data = load_dataset(config)
+    elif data.scaler != config.scaler.name:
+        raise ValueError(
+            f"the dataset was scaled by {data.scaler!r} but the config names scaler "
+            f"{config.scaler.name!r}: build it with load_dataset(config)"
+        )
     data, budget = apply_label_budget(config, data)
     test = data.target.splits["test"]
-    scale_src, scale_tgt = label_scales(config, data)
+    scales = label_scales(data)
     ctx = RowContext(
         config=config,
         data=data,
         reporter=reporter or NullReporter(),
-        label_scales={"source": scale_src, "target": scale_tgt},
+        label_scales=scales,
+        checkpoints=None if checkpoint_dir is None else _checkpointer(checkpoint_dir, config, data),
     )
     res = Results(config, pd.DataFrame(), pd.DataFrame(), {}, {}, {})
     skipped = {spec.name: why for spec in rows if (why := spec.missing(ctx)) is not None}
@@ -214,7 +245,7 @@ def run_experiment(
     scores = []
     for spec in fitted:
         fits[spec.name] = spec.fit(ctx)
-        scores.append(_add_row(res, spec.name, fits[spec.name], test, scale_tgt))
+        scores.append(_add_row(res, spec.name, fits[spec.name], test, scales["target"]))
     if ctx.trained is not None:
         res.histories[AUTOENCODER] = ctx.trained.history
         res.weights[AUTOENCODER] = ctx.trained.model.state_dict()
@@ -223,15 +254,11 @@ def run_experiment(
     res.table = average_over_recordings(res.per_recording)
     res.dataset_summary = {
         **_summary(data),
-        "label_scale": {
-            "kind": config.label_scale,
-            "source": scale_src.tolist(),
-            "target": scale_tgt.tolist(),
-        },
+        "scaling": scaling_summary(config, data),
         "label_budget": budget,
         "skipped_rows": skipped,
     }
     encoder = ctx.trained.model.encoder if ctx.trained is not None else None
     res.embeddings = _embeddings(encoder, data, max_windows=2000, seed=config.seed)
-    res.selection_inputs = selection_inputs(ctx, fits, {"source": scale_src, "target": scale_tgt})
+    res.selection_inputs = selection_inputs(ctx, fits, scales)
     return res

@@ -45,9 +45,26 @@ class ExportMeta(BaseModel):
     feature_names: list[str] = Field(description="the features built inside the graph")
     sample_rate: float = Field(gt=0, description="Hz")
     window_length: int = Field(gt=1, description="samples per input window")
+    window_stride: int = Field(
+        default=5,
+        gt=0,
+        description="samples between the starts of the windows the run scored (5, the run's "
+        "default, for exports written before this field)",
+    )
+    window_horizon: int = Field(
+        default=10,
+        gt=0,
+        description="samples from a window to the next one the autoencoder predicts; the run's "
+        "windows start at most window_length + window_horizon samples before a recording's end "
+        "(10, the run's default, for exports written before this field)",
+    )
     output_columns: list[str] = list(OUTPUT_COLUMNS)
     output_units: list[str] = list(OUTPUT_UNITS)
-    label_scale: Literal["si", "fin-tip"]
+    scaler: str = Field(description="the run's scaler plugin, e.g. 'zscore'")
+    label_scale: tuple[float, float, float] = Field(
+        description="the target's label divisor: the graph's head output × this = SI (ones: SI "
+        "labels); already applied inside the graph"
+    )
     run_config_hash: str
     dadyn_version: str
     opset: int | None = None
