@@ -3,6 +3,7 @@ line before anything runs; each swept key's sensitivity against an independent c
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -55,6 +56,15 @@ def test_a_swept_plugin_parameter_and_a_swept_component_name(data_dirs) -> None:
     cnn, gru = (c.config.baseline_encoder for c in cells)
     assert cnn.name == "cnn" and cnn.params["dense"] is False
     assert gru.name == "gru" and "dense" not in gru.params and gru.params["hidden"] == 32
+    grid = toy_grid(data_dirs, aligners=("mmd",), seeds=1,
+                    grid=(("scaler.name", ("similarity", "zscore")),))  # fmt: skip
+    base = {**grid.base, "scaler": {"name": "similarity", "params": {"rate": "frequency"}}}
+    cells = plan(dataclasses.replace(grid, base=base))
+    similarity, zscore = (c.config.scaler for c in cells)
+    assert similarity.name == "similarity" and similarity.params["rate"] == "frequency"
+    assert (zscore.name, zscore.params) == ("zscore", {})
+    assert [c.key for c in cells] == ["mmd-cnn-scaler.name=similarity-seed0",
+                                      "mmd-cnn-scaler.name=zscore-seed0"]  # fmt: skip
 
 
 def test_no_grid_keeps_the_full_variant(data_dirs) -> None:
