@@ -28,13 +28,17 @@ COMPONENTS = ("vx", "vy", "wz")
 RATIO_MODELS = ("target-only", "source-only", "AE source head")
 
 
-def compare(out: Path, *args: str, seeds: int, workers: int) -> list[dict[str, Any]]:
-    """Run ``dadyn compare`` (mmd, cnn) into ``out`` with ``args``; its table's rows."""
+def compare(
+    out: Path, *args: str, seeds: int, workers: int, replot: bool = False
+) -> list[dict[str, Any]]:
+    """Run ``dadyn compare`` (mmd, cnn) into ``out`` with ``args`` (unless ``replot``: read
+    the comparison already there); its table's rows."""
     cmd = [
         sys.executable, "-m", "dadyn", "compare", "--aligners", "mmd", "--seeds", str(seeds),
         "--workers", str(workers), "--quiet", "--out", str(out), *args,
     ]  # fmt: skip
-    subprocess.run(cmd, check=True)
+    if not replot:
+        subprocess.run(cmd, check=True)
     return json.loads((out / "compare.json").read_text(encoding="utf-8"))["rows"]
 
 
@@ -132,6 +136,9 @@ def ratio(
     out: Annotated[Path, typer.Option(help="Folder of the runs, table and plot.")] = Path(
         "runs/similarity-ratio"
     ),
+    replot: Annotated[
+        bool, typer.Option(help="Only redraw from the comparisons already in --out.")
+    ] = False,
 ) -> None:
     """Zero-shot RMSE against the similarity ratio: U-CAT → U-CAT scaled by s."""
     points: list[dict[str, Any]] = []
@@ -142,7 +149,7 @@ def ratio(
                 "--source", "ucat", "--target", "ucat",
                 "-o", f"target.params.scale={s}", "-o", "target.params.seed=1",
                 "-o", f"scaler.name={name}",
-                seeds=seeds, workers=workers,
+                seeds=seeds, workers=workers, replot=replot,
             )  # fmt: skip
             points += [
                 {"scaler": name, "scale": float(s), **r} for r in rows if r["model"] in RATIO_MODELS

@@ -20,6 +20,7 @@ from typing import Any, Literal
 import pandas as pd
 import torch
 
+from dadyn.checkpoint import CHECKPOINT_DIR
 from dadyn.compare.analyse import (
     ZERO_SHOT,
     best_combination,
@@ -98,14 +99,17 @@ def _run_cell(
     folder: str,
     datasets: dict[str, TransferDataset] | None = None,
 ) -> float:
-    """Run one cell into ``folder`` (overwriting it); returns its wall time in seconds."""
+    """Run one cell into ``folder`` (overwriting it), resuming the training stages an
+    interrupted attempt checkpointed there; returns its wall time in seconds."""
     config = ExperimentConfig.model_validate(config_json)
     datasets = _WORKER_DATA if datasets is None else datasets
     key = _data_key(config)
     if key not in datasets:
         datasets[key] = load_dataset(config)
     started = time.perf_counter()
-    results = run_experiment(config, data=datasets[key])
+    results = run_experiment(
+        config, data=datasets[key], checkpoint_dir=Path(folder) / CHECKPOINT_DIR
+    )
     wall = time.perf_counter() - started
     (Path(folder) / COMPLETE_FILE).unlink(missing_ok=True)
     write_selection_inputs(results.selection_inputs, Path(folder))
