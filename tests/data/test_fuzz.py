@@ -39,9 +39,9 @@ from dadyn_ucat import UCAT_DESCRIPTOR
 from .factory import canonical_table
 from .fuzzing import FUZZ, assert_located, same
 
-TABLE_EXAMPLES = (500, 1000)
+TABLE_EXAMPLES = (200, 1300)
 """In-memory tables checked by ``make test-fast`` and, on top, by ``make test`` (slow)."""
-FILE_EXAMPLES = (300, 1000)
+FILE_EXAMPLES = (100, 1200)
 """Tables written and read back, fast and slow."""
 
 SRC = "fuzz/run1.csv"
