@@ -39,6 +39,9 @@ def compare(
     ]  # fmt: skip
     if not replot:
         subprocess.run(cmd, check=True)
+    elif not (out / "compare.json").is_file():
+        typer.echo(f"{out}: no comparison to redraw; left out", err=True)
+        return []
     return json.loads((out / "compare.json").read_text(encoding="utf-8"))["rows"]
 
 
