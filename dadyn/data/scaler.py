@@ -137,7 +137,12 @@ class Scaling:
     stats: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        n = np.asarray(self.offset).shape[0] if np.ndim(self.offset) == 1 else -1
+        if np.ndim(self.offset) != 1:
+            raise DadynError(
+                f"a scaling's offset must be one number per feature, got shape "
+                f"{np.shape(self.offset)}"
+            )
+        n = len(self.offset)
         object.__setattr__(self, "offset", _vector(self.offset, n, "offset", np.float64))
         object.__setattr__(self, "scale", _vector(self.scale, n, "scale", np.float64))
         label = _vector(self.label_scale, 3, "label scale", np.float32)

@@ -37,6 +37,7 @@ def test_scaling_reloads_exactly() -> None:
         ({"offset": [0.0, 0.0], "scale": [1.0, 0.0]}, "scale must be positive"),
         ({"offset": [0.0, np.nan], "scale": [1.0, 1.0]}, "offset is not finite"),
         ({"offset": [0.0], "scale": [1.0, 1.0]}, r"scale has shape \(2,\), expected \(1,\)"),
+        ({"offset": [[0.0]], "scale": [1.0]}, r"offset must be one number per feature"),
         (
             {"offset": [0.0], "scale": [1.0], "label_scale": [1.0, np.inf, 1.0]},
             "label scale is not finite",
