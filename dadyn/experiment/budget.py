@@ -78,6 +78,19 @@ def _report(ws: WindowSet, requested: float | None, segments: list[LabelSegment]
     }
 
 
+def check_budgets(config: ExperimentConfig, data: TransferDataset) -> None:
+    """Refuse ``config.target_labels`` where the target's training or validation split cannot
+    meet it (:func:`check_budget`): what a run checks before it cuts any label, and a curve
+    before any of its cells trains."""
+    for split, (key, _) in BUDGET_SPLITS.items():
+        check_budget(
+            data.target.splits[split],
+            getattr(config.target_labels, key),
+            robot=data.target.robot,
+            split=split,
+        )
+
+
 def apply_label_budget(
     config: ExperimentConfig, data: TransferDataset
 ) -> tuple[TransferDataset, dict[str, Any]]:
@@ -93,12 +106,9 @@ def apply_label_budget(
         A budget the target cannot meet (:func:`check_budget`), for either split, before any
         labels are cut.
     """
+    check_budgets(config, data)
     target = data.target
     splits = dict(target.splits)
-    for split, (key, _) in BUDGET_SPLITS.items():
-        check_budget(
-            splits[split], getattr(config.target_labels, key), robot=target.robot, split=split
-        )
     report: dict[str, Any] = {}
     for split, (key, stream) in BUDGET_SPLITS.items():
         minutes = getattr(config.target_labels, key)

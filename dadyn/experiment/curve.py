@@ -20,9 +20,10 @@ from typing import Any
 
 import pandas as pd
 
+from dadyn.experiment.budget import check_budgets
 from dadyn.experiment.config import ExperimentConfig, TargetLabels, resolve_config
 from dadyn.experiment.rows import TARGET_ONLY
-from dadyn.experiment.run import run_experiment
+from dadyn.experiment.run import load_dataset, run_experiment
 from dadyn.progress import NullReporter, Reporter
 
 METRICS: tuple[str, ...] = tuple(f"{m}_{c}" for c in ("vx", "vy", "wz") for m in ("rmse", "mae"))
@@ -69,6 +70,20 @@ def plan_curve(base: ExperimentConfig, minutes: Sequence[float], seeds: int) -> 
     return cells
 
 
+def check_curve_budgets(cells: Sequence[CurveCell]) -> None:
+    """Refuse, before any cell trains, a budget the target cannot meet (the error of
+    :func:`dadyn.experiment.budget.check_budgets`: the robot, the budget, the minutes it has).
+
+    The target's recordings are loaded once, with the first cell's config: the cells of a
+    curve differ only in budget and seed, neither of which changes the recordings.
+    """
+    if not cells:
+        return
+    data = load_dataset(cells[0].config)
+    for cell in cells:
+        check_budgets(cell.config, data)
+
+
 def _finished(folder: Path, cell: CurveCell) -> bool:
     try:
         config = json.loads((folder / "config.json").read_text())
@@ -104,6 +119,7 @@ def run_curve(
     each, when more than one), and gather every cell's table: the ``curve.csv`` frame, and how
     many cells ran."""
     reporter = reporter or NullReporter()
+    check_curve_budgets(cells)
     todo = [c for c in cells if not _finished(out / "cells" / c.key, c)]
     reporter.start("curve", len(todo))
     if workers > 1 and len(todo) > 1:

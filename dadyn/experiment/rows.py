@@ -10,6 +10,7 @@ more :class:`RowSpec` subclass.
 from __future__ import annotations
 
 import copy
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -183,13 +184,23 @@ class FineTuneRow(RowSpec):
     on ``trains_on``'s labelled training windows: its output layer only (``part="head"``) or
     the whole network (``"all"``), with the pre-trained label scaler, for at most ``epochs``
     (default ``config.train.epochs``), keeping the epoch with the lowest MSE on
-    ``trains_on``'s labelled validation windows and stopping ``patience`` epochs after it."""
+    ``trains_on``'s labelled validation windows and stopping ``patience`` epochs after it.
+    ``lr_scale`` multiplies ``config.train.lr`` for the fine-tune: a whole network fitted to a
+    minute of labels at the pre-training rate overfits within its first epoch."""
 
     pretrain_on: tuple[Domain, ...] = ("source",)
     part: Literal["head", "all"] = "all"
     seed_offset: int = 3
     patience: int = 10
     epochs: int | None = None
+    lr_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not (self.lr_scale > 0 and math.isfinite(self.lr_scale)):
+            raise ValueError(
+                f"row {self.name!r}: lr_scale must be a positive number, got {self.lr_scale!r}"
+            )
 
     def missing(self, ctx: RowContext) -> str | None:
         empty = [d for d in self.trains_on if ctx.labelled(d, "val") == 0]
@@ -204,9 +215,10 @@ class FineTuneRow(RowSpec):
         model = copy.deepcopy(base)
         sets = ctx.windows(self.trains_on, "train")
         val = ctx.windows(self.trains_on, "val")
-        train_cfg = ctx.config.train
+        update: dict[str, float] = {"lr": ctx.config.train.lr * self.lr_scale}
         if self.epochs is not None:
-            train_cfg = train_cfg.model_copy(update={"epochs": self.epochs})
+            update["epochs"] = self.epochs
+        train_cfg = ctx.config.train.model_copy(update=update)
         history, _ = train_regressor(
             model,
             sets,
@@ -273,7 +285,7 @@ MODELS: tuple[str, ...] = tuple(r.name for r in PAPER_ROWS)
 
 FEW_SHOT_ROWS: tuple[RowSpec, ...] = (
     FineTuneRow(HEAD_FINE_TUNED, ("target",), part="head"),
-    FineTuneRow(FINE_TUNED, ("target",), part="all"),
+    FineTuneRow(FINE_TUNED, ("target",), part="all", lr_scale=0.1),
     ProbeRow(AE_TARGET_HEAD, ("target",)),
     SupervisedRow(JOINT_UP_WEIGHTED, ("source", "target"), seed_offset=2, weights=(1.0, 10.0)),
 )

@@ -90,3 +90,17 @@ def test_dadyn_curve_writes_the_grid_and_skips_finished_cells(data_dirs, tmp_pat
     assert again.exit_code == 0, again.output
     assert "cells: 0 run, 4 skipped" in again.stdout
     pd.testing.assert_frame_equal(pd.read_csv(out / "curve.csv"), curve)
+
+
+def test_dadyn_curve_refuses_a_budget_too_long_before_any_cell_trains(
+    data_dirs, tmp_path: Path
+) -> None:
+    out = tmp_path / "curve"
+    args = ["curve", *toy_cli_args(data_dirs, out), *("--minutes", "0,999", "--seeds", "1")]
+    res = runner.invoke(app, args, env={"COLUMNS": "200"})
+    assert res.exit_code == 1
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1, res.output
+    assert "a training label budget of 999 min (--target-minutes) is more than" in lines[0]
+    assert "give at most" in lines[0]
+    assert not (out / "cells").exists()

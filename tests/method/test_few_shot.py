@@ -8,6 +8,7 @@ import pytest
 import torch
 from torch.nn import functional as F
 
+import dadyn.train
 from dadyn.experiment import (
     AE_TARGET_HEAD,
     FEW_SHOT_ROWS,
@@ -18,6 +19,7 @@ from dadyn.experiment import (
     ROW_SETS,
     SOURCE_ONLY,
     ExperimentConfig,
+    FineTuneRow,
     Results,
     SupervisedRow,
     TargetLabels,
@@ -91,6 +93,32 @@ def test_weights_are_checked_against_trains_on() -> None:
         SupervisedRow("x", ("source", "target"), weights=(1.0,))
     with pytest.raises(ValueError, match="one positive number per trains_on robot"):
         SupervisedRow("x", ("target",), weights=(0.0,))
+
+
+def test_a_fine_tune_trains_at_its_scaled_learning_rate(toy_data, monkeypatch) -> None:
+    """The pre-training runs at ``train.lr``, the fine-tune at ``lr_scale`` times it."""
+    rates: list[float] = []
+    make_adam = dadyn.train.make_adam
+
+    def recording(groups, lr):
+        rates.append(lr)
+        return make_adam(groups, lr)
+
+    monkeypatch.setattr(dadyn.train, "make_adam", recording)
+    cfg = ExperimentConfig(
+        train=TrainConfig(epochs=1, batch_size=128, lr=2e-3),
+        target_labels=TargetLabels(minutes=0.3, val_minutes=0.2),
+    )
+    row = FineTuneRow("ft", ("target",), lr_scale=0.25)
+    res = run_experiment(cfg, data=toy_data, rows=(row,))
+    assert list(res.table["model"]) == ["ft"]
+    assert rates == [pytest.approx(2e-3), pytest.approx(5e-4)]
+
+
+@pytest.mark.parametrize("scale", [0.0, -1.0, float("nan"), float("inf")])
+def test_a_fine_tune_needs_a_positive_learning_rate_scale(scale: float) -> None:
+    with pytest.raises(ValueError, match="lr_scale must be a positive number"):
+        FineTuneRow("ft", ("target",), lr_scale=scale)
 
 
 def test_the_row_lists_are_defined_once() -> None:
