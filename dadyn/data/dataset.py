@@ -8,14 +8,15 @@ each robot its feature map and label divisor.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
+import pandas as pd
 
 from dadyn.data.features import action_slice, feature_names, features, labels
 from dadyn.data.recording import Recording, Split
 from dadyn.data.scaler import Scaler, ScalerInput, Scaling
-from dadyn.data.schema import count_fins
+from dadyn.data.schema import DIAGNOSTIC_COLUMNS, POSE_COLUMNS, count_fins
 from dadyn.data.windows import WindowConfig, WindowSet, make_window_set
 from dadyn.robot import RobotDescriptor
 
@@ -32,6 +33,9 @@ class DomainData:
     splits: dict[str, WindowSet]
     scaling: Scaling
     feature_names: list[str]
+    tracks: dict[str, pd.DataFrame] = field(default_factory=dict)
+    """Each test recording with camera poses → its ``time``, IMU ``yaw`` and ``pose_*``
+    columns (and ``true_*`` where recorded): what dead reckoning needs."""
 
 
 @dataclass
@@ -51,6 +55,18 @@ class TransferDataset:
     @property
     def action_dim(self) -> int:
         return self.source.splits["train"].action_dim
+
+
+def _track_columns(recording: Recording) -> pd.DataFrame | None:
+    """The columns of ``recording`` a dead-reckoned track is drawn from: ``time``, ``yaw``,
+    the camera poses and the simulator's true velocity where all three are recorded; None
+    without a heading or poses."""
+    cols = recording.table.columns
+    need = ["time", "yaw", *POSE_COLUMNS]
+    if not all(c in cols for c in need):
+        return None
+    truth = list(DIAGNOSTIC_COLUMNS) if all(c in cols for c in DIAGNOSTIC_COLUMNS) else []
+    return recording.table[need + truth].reset_index(drop=True).copy()
 
 
 def _by_split(recordings: list[Recording], robot: str) -> dict[str, list[Recording]]:
@@ -155,5 +171,7 @@ def build_dataset(
             )
             for s in SPLITS
         }
-        domains[d] = DomainData(names[d], d, splits, scalings[d], f_src)
+        tracks = {r.recording_id: _track_columns(r) for r in groups[d]["test"]}
+        kept = {rid: t for rid, t in tracks.items() if t is not None}
+        domains[d] = DomainData(names[d], d, splits, scalings[d], f_src, kept)
     return TransferDataset(domains[0], domains[1], window, scaler_name)

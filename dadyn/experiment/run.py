@@ -58,6 +58,9 @@ class Results:
     """What label-free model selection reads (:func:`~dadyn.experiment.selection_inputs.
     selection_inputs`): each row's predictions on source validation and target training
     windows, with their inputs, latents and source labels; no score of the table uses it."""
+    tracks: dict[str, pd.DataFrame] = field(default_factory=dict)
+    """Each target test recording with camera poses → its ``time``, IMU ``yaw``, ``pose_*``
+    (and the simulator's ``true_*``) per sample, for the report's dead reckoning."""
 
 
 def _summary(data: TransferDataset) -> dict[str, Any]:
@@ -261,4 +264,5 @@ def run_experiment(
     encoder = ctx.trained.model.encoder if ctx.trained is not None else None
     res.embeddings = _embeddings(encoder, data, max_windows=2000, seed=config.seed)
     res.selection_inputs = selection_inputs(ctx, fits, scales)
+    res.tracks = dict(data.target.tracks)
     return res

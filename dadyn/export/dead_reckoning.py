@@ -3,9 +3,11 @@
 The track starts at the first camera pose where an estimate exists, with the IMU heading
 turned to the camera's heading there; each step rotates (vx, vy) by the heading and
 integrates it over the sample interval (forward Euler), holding the last estimate through
-samples without one. Errors are the distances to the camera track wherever it has a pose,
-as a percentage of the distance travelled: the length of the camera track sampled once per
-``path_step`` seconds (sampling every frame would add the camera's noise to the length).
+samples without one. Estimates made at some samples only (the run's predictions, at its
+window ends) go through the same rule (:func:`on_samples`): each is held until the next.
+Errors are the distances to the camera track wherever it has a pose, as a percentage of the
+distance travelled: the length of the camera track sampled once per ``path_step`` seconds
+(sampling every frame would add the camera's noise to the length).
 """
 
 from __future__ import annotations
@@ -52,6 +54,27 @@ def _path_length(time: np.ndarray, xy: np.ndarray, step: float) -> float:
     if not first[-1]:
         keep = np.vstack([keep, p[-1]])
     return float(np.linalg.norm(np.diff(keep, axis=0), axis=1).sum())
+
+
+def on_samples(time: np.ndarray, at: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """``velocity`` ((M, 3) at the time stamps ``at``, each one of ``time``'s samples) as
+    :func:`dead_reckon` takes it: (N, 3) per sample of ``time``, NaN at the other samples.
+
+    Raises
+    ------
+    ValueError
+        A time stamp of ``at`` is not one of ``time``'s, or the lengths of ``at`` and
+        ``velocity`` differ.
+    """
+    if len(at) != len(velocity):
+        raise ValueError(f"{len(at)} time stamps for {len(velocity)} estimates")
+    idx = np.clip(np.searchsorted(time, at), 0, max(len(time) - 1, 0))
+    off = np.flatnonzero(time[idx] != at) if len(time) else np.arange(len(at))
+    if len(off):
+        raise ValueError(f"time stamp {at[off[0]]:g} s is not a sample of the recording")
+    out = np.full((len(time), velocity.shape[1]), np.nan)
+    out[idx] = velocity
+    return out
 
 
 def dead_reckon(table: pd.DataFrame, velocity: np.ndarray, *, path_step: float = 1.0) -> Track:

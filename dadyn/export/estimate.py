@@ -173,20 +173,14 @@ def write_estimate(result: Estimate, out: Path | str, *, force: bool = False) ->
 
 
 def plot_track(track: Track, out: Path | str, *, title: str, force: bool = False) -> Path:
-    """The dead-reckoned track against the camera's, as a PNG."""
-    from dadyn.report.plots import figure_bytes, new_figure
+    """The dead-reckoned track against the camera's, as a PNG (the run report's figure,
+    :func:`dadyn.report.plots.plot_trajectories`, with one track)."""
+    from dadyn.report.plots import figure_bytes, plot_trajectories
 
-    fig = new_figure(6.0, 5.0)
-    ax = fig.add_subplot()
-    ax.plot(track.camera[:, 0], track.camera[:, 1], color="0.3", lw=1.2, label="camera")
-    ax.plot(track.estimate[:, 0], track.estimate[:, 1], color="tab:blue", lw=1.2, label="estimate")
-    ax.plot(*track.camera[0], "ko", ms=4)
-    ax.set(xlabel="x [m]", ylabel="y [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title(
-        f"{title}\nfinal error {track.final_error_pct:.1f} %, mean {track.mean_error_pct:.1f} % "
-        f"of {track.distance:.1f} m",
-        fontsize=9,
+    fig = plot_trajectories(
+        track.camera,
+        {"estimate": track},
+        title=f"{title}, {track.distance:.1f} m travelled",
+        colors={"estimate": "tab:blue"},
     )
-    ax.legend(fontsize=8)
     return atomic_write_bytes(Path(out), figure_bytes(fig, "png"), force=force)

@@ -30,6 +30,7 @@ from dadyn.experiment import (
     SOURCE_ONLY,
     TARGET_ONLY,
 )
+from dadyn.export.dead_reckoning import Track
 from dadyn.stats import median_bandwidth, mmd2
 
 UNITS: dict[str, str] = {"vx": "m/s", "vy": "m/s", "wz": "rad/s"}
@@ -292,6 +293,42 @@ def plot_predictions(
     how = f"thin: raw, thick: {window_s:g} s centred moving average" if timed else "raw"
     note = "" if truth is not None else "; ground truth not saved in this run folder"
     fig.suptitle(f"{robot}, test recording {recording}: predicted vs ground truth ({how}{note})")
+    return fig
+
+
+def plot_trajectories(
+    camera: np.ndarray,
+    tracks: Mapping[str, Track],
+    *,
+    title: str,
+    colors: Mapping[str, str] | None = None,
+) -> Figure:
+    """Dead-reckoned tracks against the camera's ((N, 2) x, y [m], NaN where no pose), each
+    labelled with its final and mean position error as % of the distance travelled.
+
+    A track's colour is ``colors[name]`` where given, else its model colour; the start (the
+    first track's first point) is a black dot.
+    """
+    fig = new_figure(6.5, 5.5)
+    ax = fig.add_subplot()
+    ax.plot(camera[:, 0], camera[:, 1], color="black", lw=1.4, label="camera", zorder=3)
+    names = list(tracks)
+    for name, track in tracks.items():
+        color = (colors or {}).get(name) or model_color(name, names)
+        ax.plot(
+            track.estimate[:, 0],
+            track.estimate[:, 1],
+            color=color,
+            lw=1.2,
+            label=f"{name}: final {track.final_error_pct:.1f} %, mean {track.mean_error_pct:.1f} %",
+        )
+    if tracks:
+        ax.plot(*next(iter(tracks.values())).estimate[0], "ko", ms=4)
+    ax.set(xlabel="x [m]", ylabel="y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.25)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7.5, framealpha=0.85)
     return fig
 
 

@@ -15,11 +15,13 @@ from pathlib import Path
 from typing import Any
 
 import matplotlib
+import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
 from dadyn.atomic import atomic_write_bytes, atomic_write_text
 from dadyn.evaluate import METRIC_COLUMNS
+from dadyn.export.dead_reckoning import Track
 from dadyn.report import html
 from dadyn.report.plots import (
     alignment_panels,
@@ -28,9 +30,11 @@ from dadyn.report.plots import (
     plot_errors,
     plot_predictions,
     plot_training_curves,
+    plot_trajectories,
 )
 from dadyn.report.saved import SavedRun, load_run
 from dadyn.report.tables import HEADERS, markdown_table
+from dadyn.report.tracks import TRUE_VELOCITY, RecordingTracks, label_free_rows, run_tracks
 
 PLOTS_DIR = "plots"
 DEFAULT_SMOOTH_S = 2.0
@@ -66,8 +70,70 @@ def _render(fig: Figure, name: str, title: str, caption: str) -> RenderedPlot:
     )
 
 
-def render_plots(run: SavedRun, *, smooth_s: float = DEFAULT_SMOOTH_S) -> list[RenderedPlot]:
-    """The run's figures as PNG and SVG: alignment, predictions per recording, curves, errors."""
+def _stems(recordings: list[str]) -> dict[str, str]:
+    """Recording → a file-name stem for its figures, distinct per recording."""
+    out: dict[str, str] = {}
+    for rid in recordings:
+        stem = _file_stem(rid)
+        while stem in out.values():
+            stem += "_"
+        out[rid] = stem
+    return out
+
+
+def _drawn(run: SavedRun, rec: RecordingTracks) -> dict[str, Track]:
+    """The tracks a trajectory figure draws: the label-free rows' (every row's when the run
+    has none, or its row list cannot be read) and the simulator's."""
+    free = label_free_rows(run)
+    rows = [m for m in rec.tracks if m != TRUE_VELOCITY]
+    keep = set(free) & set(rows) if free else set(rows)
+    return {m: t for m, t in rec.tracks.items() if m in keep or m == TRUE_VELOCITY}
+
+
+def _trajectory_plots(
+    run: SavedRun, stems: dict[str, str], target: str, tracks: list[RecordingTracks]
+) -> list[RenderedPlot]:
+    out = []
+    for rec in tracks:
+        drawn = _drawn(run, rec)
+        distance = next(iter(rec.tracks.values())).distance
+        truth = (
+            ", the simulator's true velocity integrated the same way (at the same samples) in grey"
+            if TRUE_VELOCITY in drawn
+            else ""
+        )
+        fig = plot_trajectories(
+            rec.camera,
+            drawn,
+            title=f"{target}, test recording {rec.recording}: dead reckoning, "
+            f"{distance:.1f} m travelled",
+            colors={TRUE_VELOCITY: "0.6"},
+        )
+        out.append(
+            _render(
+                fig,
+                f"trajectory_{stems.get(rec.recording, _file_stem(rec.recording))}",
+                f"Dead-reckoned trajectory, {target} test recording {rec.recording}",
+                "Each label-free row's predicted body velocity (vx, vy), rotated by the IMU "
+                "heading (turned to the camera's at the start) and integrated (forward Euler) "
+                "from the first window end with a camera pose, each prediction held until "
+                f"the next window end; the camera track in black{truth}. Errors: the final "
+                "and the mean distance to the camera track, as % of the distance travelled "
+                "along it (sampled once a second).",
+            )
+        )
+    return out
+
+
+def render_plots(
+    run: SavedRun,
+    *,
+    smooth_s: float = DEFAULT_SMOOTH_S,
+    tracks: list[RecordingTracks] | None = None,
+) -> list[RenderedPlot]:
+    """The run's figures as PNG and SVG: alignment, predictions and the dead-reckoned
+    trajectory per recording (``tracks``, by default :func:`run_tracks`), curves, errors."""
+    tracks = run_tracks(run) if tracks is None else tracks
     if smooth_s <= 0:
         raise ValueError(f"the moving-average window must be positive, got {smooth_s} s")
     source, target = _names(run)
@@ -93,13 +159,9 @@ def render_plots(run: SavedRun, *, smooth_s: float = DEFAULT_SMOOTH_S) -> list[R
                 ),
             )
         )
-        stems: set[str] = set()
-        for rid in run.recordings:
+        stems = _stems(run.recordings)
+        for rid, stem in stems.items():
             preds = {m: recs[rid] for m, recs in run.predictions.items() if rid in recs}
-            stem = _file_stem(rid)
-            while stem in stems:
-                stem += "_"
-            stems.add(stem)
             truth = run.truth(rid)
             out.append(
                 _render(
@@ -118,6 +180,7 @@ def render_plots(run: SavedRun, *, smooth_s: float = DEFAULT_SMOOTH_S) -> list[R
                     ),
                 )
             )
+        out += _trajectory_plots(run, stems, target, tracks)
         out.append(
             _render(
                 plot_training_curves(run.histories),
@@ -230,8 +293,56 @@ def _results_note(run: SavedRun) -> str:
     )
 
 
-def report_markdown(run: SavedRun, plots: list[RenderedPlot]) -> str:
-    """``report.md``: results, plots (linked PNGs under ``plots/``), config and manifest."""
+def _track_cell(track: Track | None) -> str:
+    return "—" if track is None else f"{track.final_error_pct:.1f} / {track.mean_error_pct:.1f}"
+
+
+def dead_reckoning_table(
+    run: SavedRun, tracks: list[RecordingTracks]
+) -> tuple[list[str], list[list[str]]]:
+    """The dead-reckoning errors: one row per model (and the simulator's true velocity), its
+    final / mean position error [% of distance travelled] per recording and their means."""
+    free = label_free_rows(run)
+    models = list(dict.fromkeys(m for rec in tracks for m in rec.tracks))
+    header = [
+        "Model",
+        "target labels",
+        *(f"{rec.recording} final / mean %" for rec in tracks),
+        "mean final / mean %",
+    ]
+    rows = []
+    for m in models:
+        found = [rec.tracks.get(m) for rec in tracks]
+        done = [t for t in found if t is not None]
+        labels = (
+            "—" if m == TRUE_VELOCITY else "?" if free is None else "no" if m in free else "yes"
+        )
+        mean = (
+            f"{np.mean([t.final_error_pct for t in done]):.1f} / "
+            f"{np.mean([t.mean_error_pct for t in done]):.1f}"
+        )
+        rows.append([m, labels, *(_track_cell(t) for t in found), mean])
+    return header, rows
+
+
+def _dead_reckoning_note(tracks: list[RecordingTracks]) -> str:
+    travelled = ", ".join(
+        f"{rec.recording} {next(iter(rec.tracks.values())).distance:.1f} m" for rec in tracks
+    )
+    return (
+        "Each row's predictions (held from one window end to the next) and the IMU heading "
+        "integrated into a planar track from the first window end with a camera pose: final "
+        "and mean distance to the camera track, as % of the distance travelled along it "
+        f"({travelled})."
+    )
+
+
+def report_markdown(
+    run: SavedRun, plots: list[RenderedPlot], tracks: list[RecordingTracks] | None = None
+) -> str:
+    """``report.md``: results, dead reckoning (``tracks``, by default :func:`run_tracks`),
+    plots (linked PNGs under ``plots/``), config and manifest."""
+    tracks = run_tracks(run) if tracks is None else tracks
     parts = [
         f"# Run report: {_title(run)}\n",
         "## Results\n",
@@ -242,6 +353,12 @@ def report_markdown(run: SavedRun, plots: list[RenderedPlot]) -> str:
         parts += [
             "### Per recording\n",
             _md_table(*_per_recording_rows(run.per_recording), numeric_from=2),
+        ]
+    if tracks:
+        parts += [
+            "### Dead reckoning\n",
+            _dead_reckoning_note(tracks) + "\n",
+            _md_table(*dead_reckoning_table(run, tracks), numeric_from=2),
         ]
     parts.append("## Plots\n")
     for p in plots:
@@ -259,8 +376,11 @@ def report_markdown(run: SavedRun, plots: list[RenderedPlot]) -> str:
     return "\n".join(parts)
 
 
-def report_html(run: SavedRun, plots: list[RenderedPlot]) -> str:
+def report_html(
+    run: SavedRun, plots: list[RenderedPlot], tracks: list[RecordingTracks] | None = None
+) -> str:
     """``report.html``: the same content as ``report.md``, with every image inlined."""
+    tracks = run_tracks(run) if tracks is None else tracks
     header, rows = _results_rows(run.table)
     numeric = [False] + [True] * len(METRIC_COLUMNS)
     body = [
@@ -273,6 +393,13 @@ def report_html(run: SavedRun, plots: list[RenderedPlot]) -> str:
         header, rows = _per_recording_rows(run.per_recording)
         body += [
             "<h3>Per recording</h3>",
+            html.table(header, rows, numeric=[False, False] + [True] * (len(header) - 2)),
+        ]
+    if tracks:
+        header, rows = dead_reckoning_table(run, tracks)
+        body += [
+            "<h3>Dead reckoning</h3>",
+            f"<p>{escape(_dead_reckoning_note(tracks))}</p>",
             html.table(header, rows, numeric=[False, False] + [True] * (len(header) - 2)),
         ]
     body.append("<h2>Plots</h2>")
@@ -298,15 +425,16 @@ def render_run(
         Every file written: the reports first, then the plots.
     """
     out = run.path if out is None else out
-    plots = render_plots(run, smooth_s=smooth_s)
+    tracks = run_tracks(run)
+    plots = render_plots(run, smooth_s=smooth_s, tracks=tracks)
     plot_dir = out / PLOTS_DIR
     plot_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     for p in plots:
         written.append(atomic_write_bytes(plot_dir / f"{p.name}.png", p.png, force=True))
         written.append(atomic_write_bytes(plot_dir / f"{p.name}.svg", p.svg, force=True))
-    md = atomic_write_text(out / "report.md", report_markdown(run, plots), force=True)
-    page = atomic_write_text(out / "report.html", report_html(run, plots), force=True)
+    md = atomic_write_text(out / "report.md", report_markdown(run, plots, tracks), force=True)
+    page = atomic_write_text(out / "report.html", report_html(run, plots, tracks), force=True)
     return [md, page, *written]
 
 

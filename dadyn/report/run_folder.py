@@ -24,6 +24,7 @@ from dadyn.checkpoint import CHECKPOINT_DIR, remove_checkpoints
 from dadyn.experiment import Results
 from dadyn.report.manifest import manifest
 from dadyn.report.render import render_report
+from dadyn.report.saved import TRACKS_FILE
 from dadyn.report.tables import markdown_table
 
 RESULT_FILES = (
@@ -47,8 +48,24 @@ def is_complete(out: Path) -> bool:
     return (out / COMPLETE_FILE).is_file()
 
 
+def _write_tracks(results: Results, path: Path) -> None:
+    """``tracks.npz``: ``<column>/<recording>`` for every column of each recording's track."""
+    buf = io.BytesIO()
+    np.savez_compressed(
+        buf,
+        **{
+            f"{col}/{rid}": table[col].to_numpy(np.float64)
+            for rid, table in results.tracks.items()
+            for col in table.columns
+        },
+    )
+    atomic_write_bytes(path, buf.getvalue(), force=True)
+
+
 def write_run(results: Results, out: Path, *, force: bool = False, wall_time: float = 0.0) -> Path:
-    """Write table, per-recording metrics, predictions, weights and manifest into ``out``.
+    """Write table, per-recording metrics, predictions, weights, the target test recordings'
+    tracks (:data:`~dadyn.report.saved.TRACKS_FILE`, always; empty without poses) and manifest
+    into ``out``.
 
     Then render the plots and reports from the written files (:func:`render_report`), remove
     the training checkpoints, and last write the completion marker :data:`COMPLETE_FILE`. A
@@ -102,6 +119,7 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
     buf = io.BytesIO()
     np.savez_compressed(buf, **results.embeddings)
     atomic_write_bytes(out / "embeddings.npz", buf.getvalue(), force=True)
+    _write_tracks(results, out / TRACKS_FILE)
     man = manifest(cfg, seed=results.config.seed, extra={"wall_time_s": wall_time})
     atomic_write_text(out / "manifest.json", json.dumps(man, indent=2) + "\n", force=True)
     render_report(out)

@@ -25,6 +25,15 @@ REQUIRED_FILES: tuple[str, ...] = (
 )
 """The files of a run folder that a report is rendered from (``weights.pt`` is not needed)."""
 
+TRACKS_FILE = "tracks.npz"
+"""Per target test recording with camera poses, what dead reckoning needs: ``<column>/<recording>``
+for the columns :data:`TRACK_COLUMNS` (and the simulator's ``true_vx``, ``true_vy``,
+``true_wz`` where recorded), one value a sample. Optional: older run folders lack it and their
+reports draw no trajectory."""
+
+TRACK_COLUMNS: tuple[str, ...] = ("time", "yaw", "pose_x", "pose_y", "pose_yaw")
+"""What each recording of :data:`TRACKS_FILE` must hold."""
+
 EMBEDDING_KEYS: tuple[str, ...] = ("inputs_source", "inputs_target")
 """What ``embeddings.npz`` must hold; ``latents_*`` are there when the run trained the
 autoencoder."""
@@ -58,6 +67,9 @@ class SavedRun:
         Resolved config, seed, versions, git revision.
     results
         The rest of ``results.json`` (row diagnostics, dataset summary, wall time).
+    tracks
+        Recording → its samples' ``time``, ``yaw``, ``pose_*`` (and ``true_*``), from
+        :data:`TRACKS_FILE`; empty for a folder without it.
     """
 
     path: Path
@@ -68,6 +80,7 @@ class SavedRun:
     embeddings: dict[str, np.ndarray]
     manifest: dict[str, Any]
     results: dict[str, Any] = field(default_factory=dict)
+    tracks: dict[str, pd.DataFrame] = field(default_factory=dict)
 
     @property
     def config(self) -> dict[str, Any]:
@@ -224,6 +237,31 @@ def _check_lengths(
                     )
 
 
+def _read_tracks(path: Path) -> dict[str, pd.DataFrame]:
+    """The recordings of ``tracks.npz`` as tables (none when the file is absent), refusing
+    one without a column of :data:`TRACK_COLUMNS` or with columns of different lengths."""
+    if not path.is_file():
+        return {}
+    columns: dict[str, dict[str, np.ndarray]] = {}
+    for key, arr in _read_npz(path).items():
+        column, _, rid = key.partition("/")
+        columns.setdefault(rid, {})[column] = arr
+    out = {}
+    for rid, cols in columns.items():
+        lacking = [c for c in TRACK_COLUMNS if c not in cols]
+        if lacking:
+            raise _tampered(path, f"recording {rid!r} has no {lacking[0]!r}")
+        lengths = {len(a) for a in cols.values()}
+        if len(lengths) != 1 or any(a.ndim != 1 for a in cols.values()):
+            raise _tampered(path, f"the columns of recording {rid!r} differ in shape")
+        out[rid] = pd.DataFrame({c: cols[c] for c in sorted(cols, key=_column_order)})
+    return out
+
+
+def _column_order(column: str) -> tuple[int, str]:
+    return (TRACK_COLUMNS.index(column) if column in TRACK_COLUMNS else len(TRACK_COLUMNS), column)
+
+
 def load_run(path: Path | str) -> SavedRun:
     """Read a run folder written by :func:`dadyn.report.run_folder.write_run`.
 
@@ -267,4 +305,5 @@ def load_run(path: Path | str) -> SavedRun:
         embeddings=embeddings,
         manifest=manifest,
         results=results,
+        tracks=_read_tracks(path / TRACKS_FILE),
     )

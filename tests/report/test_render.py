@@ -38,10 +38,11 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 def _plot_names(run_dir: Path) -> list[str]:
-    recordings = load_run(run_dir).recordings
+    run = load_run(run_dir)
     return [
         "alignment_pca",
-        *(f"predictions_{rid}" for rid in recordings),
+        *(f"predictions_{rid}" for rid in run.recordings),
+        *(f"trajectory_{rid}" for rid in run.recordings if rid in run.tracks),
         "training_curves",
         "errors",
     ]
