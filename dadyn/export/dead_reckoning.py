@@ -1,10 +1,11 @@
 """Dead reckoning: estimated body velocity and IMU heading integrated into a planar track.
 
-The track starts at the first camera pose where an estimate exists, with the IMU heading
-turned to the camera's heading there; each step rotates (vx, vy) by the heading and
-integrates it over the sample interval (forward Euler), holding the last estimate through
-samples without one. Estimates made at some samples only (the run's predictions, at its
-window ends) go through the same rule (:func:`on_samples`): each is held until the next.
+The track starts at the first camera pose where an estimate exists (made there or held from
+an earlier sample), with the IMU heading turned to the camera's heading there; each step
+rotates (vx, vy) by the heading and integrates it over the sample interval (forward Euler),
+holding the last estimate through samples without one. Estimates made at some samples only
+(the run's predictions, at its window ends) go through the same rule (:func:`on_samples`):
+each is held until the next.
 Errors are the distances to the camera track wherever it has a pose, as a percentage of the
 distance travelled: the length of the camera track sampled once per ``path_step`` seconds
 (sampling every frame would add the camera's noise to the length).
@@ -78,8 +79,9 @@ def on_samples(time: np.ndarray, at: np.ndarray, velocity: np.ndarray) -> np.nda
 
 
 def dead_reckon(table: pd.DataFrame, velocity: np.ndarray, *, path_step: float = 1.0) -> Track:
-    """Integrate ``velocity`` ((N, 3) per sample of ``table``, NaN where no estimate) with the
-    table's ``yaw`` into a track aligned with the camera at the start.
+    """Integrate ``velocity`` ((N, 3) per sample of ``table``, NaN where no estimate: the last
+    estimate is held there) with the table's ``yaw`` into a track aligned with the camera at
+    the start, the first sample with a pose and an estimate made or held.
 
     Raises
     ------
@@ -88,12 +90,12 @@ def dead_reckon(table: pd.DataFrame, velocity: np.ndarray, *, path_step: float =
     """
     time = table["time"].to_numpy(float)
     pose = table[list(POSE_COLUMNS)].to_numpy(float)
-    have = np.isfinite(velocity).all(axis=1)
-    start_ok = np.flatnonzero(have & np.isfinite(pose).all(axis=1))
+    held = pd.DataFrame(velocity).ffill().to_numpy()
+    start_ok = np.flatnonzero(np.isfinite(held).all(axis=1) & np.isfinite(pose).all(axis=1))
     if not len(start_ok):
         raise ValueError("no sample has both an estimate and a camera pose to start from")
     s = start_ok[0]
-    v = pd.DataFrame(velocity[s:, :2]).ffill().to_numpy()
+    v = held[s:, :2]
     yaw = table["yaw"].to_numpy(float)[s:]
     heading = yaw + (pose[s, 2] - yaw[0])
     cos, sin = np.cos(heading), np.sin(heading)

@@ -303,15 +303,16 @@ def plot_trajectories(
     title: str,
     colors: Mapping[str, str] | None = None,
 ) -> Figure:
-    """Dead-reckoned tracks against the camera's ((N, 2) x, y [m], NaN where no pose), each
-    labelled with its final and mean position error as % of the distance travelled.
+    """Dead-reckoned tracks against the camera's ((N, 2) x, y [m], NaN where no pose; drawn
+    as dots, so that its outliers stay single points), each labelled with its final and mean
+    position error as % of the distance travelled.
 
     A track's colour is ``colors[name]`` where given, else its model colour; the start (the
     first track's first point) is a black dot.
     """
     fig = new_figure(6.5, 5.5)
     ax = fig.add_subplot()
-    ax.plot(camera[:, 0], camera[:, 1], color="black", lw=1.4, label="camera", zorder=3)
+    ax.plot(camera[:, 0], camera[:, 1], ".", color="black", ms=1.5, label="camera", zorder=3)
     names = list(tracks)
     for name, track in tracks.items():
         color = (colors or {}).get(name) or model_color(name, names)

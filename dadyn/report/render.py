@@ -116,8 +116,8 @@ def _trajectory_plots(
                 f"Dead-reckoned trajectory, {target} test recording {rec.recording}",
                 "Each label-free row's predicted body velocity (vx, vy), rotated by the IMU "
                 "heading (turned to the camera's at the start) and integrated (forward Euler) "
-                "from the first window end with a camera pose, each prediction held until "
-                f"the next window end; the camera track in black{truth}. Errors: the final "
+                "from the first camera pose after the first window end, each prediction held until "
+                f"the next window end; the camera poses as black dots{truth}. Errors: the final "
                 "and the mean distance to the camera track, as % of the distance travelled "
                 "along it (sampled once a second).",
             )
@@ -331,8 +331,9 @@ def _dead_reckoning_note(tracks: list[RecordingTracks]) -> str:
     )
     return (
         "Each row's predictions (held from one window end to the next) and the IMU heading "
-        "integrated into a planar track from the first window end with a camera pose: final "
-        "and mean distance to the camera track, as % of the distance travelled along it "
+        "integrated into a planar track from the first camera pose after the first window "
+        "end: final and mean distance to the camera track, as % of the distance travelled "
+        "along it "
         f"({travelled})."
     )
 

@@ -35,7 +35,9 @@ HEADING_OFFSET = 0.4
 def with_poses(rec: Recording) -> Recording:
     """``rec`` with a heading, camera poses and the simulator's true velocity consistent with
     its velocity labels: the heading integrates ``wz``, the poses integrate (vx, vy) rotated
-    by it (forward Euler), the IMU ``yaw`` is the heading plus :data:`HEADING_OFFSET`."""
+    by it (forward Euler), the IMU ``yaw`` is the heading plus :data:`HEADING_OFFSET`. Like
+    the simulator's 30 Hz camera there is no pose at samples 1 and 4 modulo 5, so none at the
+    run's window ends (samples 49, 54, ...)."""
     t = rec.table["time"].to_numpy()
     v = rec.table[["vx", "vy", "wz"]].to_numpy()
     dt = np.diff(t, prepend=t[0])
@@ -45,11 +47,12 @@ def with_poses(rec: Recording) -> Recording:
          v[:, 0] * np.sin(heading) + v[:, 1] * np.cos(heading)], axis=1,
     )  # fmt: skip
     xy = np.vstack([np.zeros(2), np.cumsum(world[:-1] * np.diff(t)[:, None], axis=0)])
+    xy[np.isin(np.arange(len(t)) % 5, (1, 4))] = np.nan
     extra = {
         "yaw": heading + HEADING_OFFSET,
         "pose_x": xy[:, 0],
         "pose_y": xy[:, 1],
-        "pose_yaw": heading,
+        "pose_yaw": np.where(np.isfinite(xy[:, 0]), heading, np.nan),
         "true_vx": v[:, 0],
         "true_vy": v[:, 1],
         "true_wz": v[:, 2],

@@ -15,14 +15,24 @@ from dadyn.report.render import dead_reckoning_table, render_report
 from dadyn.report.saved import TRACKS_FILE, RunFolderError, SavedRun, load_run
 from dadyn.report.tracks import TRUE_VELOCITY, label_free_rows, recording_tracks, run_tracks
 
+CAMERA = (0, 2, 3)
+"""Samples (modulo 5) with a camera pose: a 30 Hz camera at 50 Hz, never at a window end."""
+
 
 def _straight_run(bias: float, *, n: int = 1001, stride: int = 5, first: int = 49) -> SavedRun:
-    """A saved run of one recording along x at 0.2 m/s, heading 0, whose one row predicts
-    ``bias`` × the speed at every ``stride``-th sample from ``first`` on."""
+    """A saved run of one recording along x at 0.2 m/s, heading 0, posed at :data:`CAMERA`,
+    whose one row predicts ``bias`` × the speed at every ``stride``-th sample from ``first``."""
     t = np.arange(n) / 50.0
+    posed = np.isin(np.arange(n) % 5, CAMERA)
     table = pd.DataFrame(
-        {"time": t, "yaw": np.zeros(n), "pose_x": 0.2 * t, "pose_y": np.zeros(n)}
-    ).assign(pose_yaw=0.0)
+        {
+            "time": t,
+            "yaw": np.zeros(n),
+            "pose_x": np.where(posed, 0.2 * t, np.nan),
+            "pose_y": np.where(posed, 0.0, np.nan),
+            "pose_yaw": np.where(posed, 0.0, np.nan),
+        }
+    )
     ends = np.arange(first, n, stride)
     pred = np.tile([0.2 * bias, 0.0, 0.0], (len(ends), 1))
     return SavedRun(
@@ -37,20 +47,27 @@ def _straight_run(bias: float, *, n: int = 1001, stride: int = 5, first: int = 4
     )
 
 
-def test_a_speed_bias_of_ten_percent_is_ten_percent_final_and_five_mean() -> None:
+def test_a_speed_bias_of_ten_percent_is_ten_percent_of_the_distance_at_the_end() -> None:
     run = _straight_run(1.1)
     track = recording_tracks(run, "r").tracks[SOURCE_ONLY]
-    start = 49 / 50.0
+    # the first window end is sample 49; the first camera pose after it, sample 50
+    start, end = 1.0, 20.0
     assert track.time[0] == start
-    assert track.distance == pytest.approx(0.2 * (20.0 - start), rel=1e-12)
+    assert track.distance == pytest.approx(0.2 * (end - start), rel=1e-12)
     assert track.final_error_pct == pytest.approx(10.0, rel=1e-9)
-    # the error grows linearly in time from 0 at the start: its mean is half the final one
-    assert track.mean_error_pct == pytest.approx(5.0, rel=1e-9)
+    # the error, 0.02 m/s × (t − start), grows linearly from 0: over the posed samples its
+    # mean is 10 % × their mean (t − start) / (end − start), about half the final one
+    k = np.arange(50, 1001)
+    posed = (k[np.isin(k % 5, CAMERA)] / 50.0 - start) / (end - start)
+    assert track.mean_error_pct == pytest.approx(10.0 * posed.mean(), rel=1e-9)
+    assert track.mean_error_pct == pytest.approx(5.0, abs=0.01)
 
 
 def test_an_unbiased_speed_held_between_window_ends_follows_a_straight_line_exactly() -> None:
     track = recording_tracks(_straight_run(1.0), "r").tracks[SOURCE_ONLY]
-    np.testing.assert_allclose(track.estimate, track.camera, atol=1e-12)
+    seen = np.isfinite(track.camera).all(axis=1)
+    assert seen.sum() == 571
+    np.testing.assert_allclose(track.estimate[seen], track.camera[seen], atol=1e-12)
 
 
 def test_the_report_holds_each_prediction_until_the_next_window_end() -> None:
