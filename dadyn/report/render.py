@@ -114,12 +114,13 @@ def _trajectory_plots(
                 fig,
                 f"trajectory_{stems.get(rec.recording, _file_stem(rec.recording))}",
                 f"Dead-reckoned trajectory, {target} test recording {rec.recording}",
-                "Each label-free row's predicted body velocity (vx, vy), rotated by the IMU "
-                "heading (turned to the camera's at the start) and integrated (forward Euler) "
-                "from the first camera pose after the first window end, each prediction held until "
-                f"the next window end; the camera poses as black dots{truth}. Errors: the final "
-                "and the mean distance to the camera track, as % of the distance travelled "
-                "along it (sampled once a second).",
+                "Each label-free row's (every row's where the run has none) predicted body "
+                "velocity (vx, vy), rotated by the IMU heading (turned to the camera's at the "
+                "start) and integrated (forward Euler) from the first camera pose after the "
+                "first window end, each prediction held until the next window end; the camera "
+                f"poses as black dots{truth}. Errors: the final and the mean distance to the "
+                "camera track, as % of the distance travelled along it (sampled once a "
+                "second).",
             )
         )
     return out
@@ -333,8 +334,7 @@ def _dead_reckoning_note(tracks: list[RecordingTracks]) -> str:
         "Each row's predictions (held from one window end to the next) and the IMU heading "
         "integrated into a planar track from the first camera pose after the first window "
         "end: final and mean distance to the camera track, as % of the distance travelled "
-        "along it "
-        f"({travelled})."
+        f"along it ({travelled}). Target labels: whether the row was fitted on any."
     )
 
 

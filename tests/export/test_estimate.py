@@ -151,6 +151,21 @@ def test_dead_reckoning_error_of_a_biased_speed() -> None:
     assert 0 < track.mean_error_pct < track.final_error_pct
 
 
+def test_dead_reckoning_starts_at_the_first_pose_with_an_estimate_made_or_held() -> None:
+    """Estimates at even samples, poses at odd ones (a camera slower than the estimates):
+    the track starts at the first pose after the first estimate, with that estimate held."""
+    table, v = _circle(yaw_offset=0.7)
+    v[1::2] = np.nan
+    v[:10] = np.nan
+    table.loc[table.index % 2 == 0, ["pose_x", "pose_y", "pose_yaw"]] = np.nan
+    track = dead_reckon(table, v)
+    assert track.time[0] == table["time"].iloc[11]
+    np.testing.assert_allclose(track.estimate[0], table[["pose_x", "pose_y"]].to_numpy()[11])
+    # the speed is constant, so holding it loses nothing: the track follows the camera
+    seen = np.isfinite(track.camera).all(axis=1)
+    np.testing.assert_allclose(track.estimate[seen], track.camera[seen], atol=1e-9)
+
+
 def test_dead_reckoning_needs_a_start() -> None:
     table, v = _circle()
     table["pose_x"] = np.nan
