@@ -1,4 +1,4 @@
-"""Entry-point registries: robots, encoders, aligners and probes.
+"""Entry-point registries: robots, encoders, aligners, probes, scalers and executors.
 
 Names are listed from package metadata without importing anything; a plugin is imported when it
 is asked for. Built-in plugins are found exactly as a third party's are: through the entry points
@@ -30,6 +30,7 @@ GROUPS: dict[str, tuple[str, str]] = {
     "aligners": ("dadyn.aligners", "dadyn.models.aligner:Aligner"),
     "probes": ("dadyn.probes", "dadyn.models.probe:Probe"),
     "scalers": ("dadyn.scalers", "dadyn.data.scaler:Scaler"),
+    "executors": ("dadyn.executors", "dadyn.execution.executor:Executor"),
 }
 """Registry name → (entry-point group, interface every plugin of the group derives from)."""
 
@@ -304,6 +305,7 @@ encoders = Registry("encoders")
 aligners = Registry("aligners")
 probes = Registry("probes")
 scalers = Registry("scalers")
+executors = Registry("executors")
 
 REGISTRIES: dict[str, Registry] = {
     "robots": robots,
@@ -311,6 +313,7 @@ REGISTRIES: dict[str, Registry] = {
     "aligners": aligners,
     "probes": probes,
     "scalers": scalers,
+    "executors": executors,
 }
 
 

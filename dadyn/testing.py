@@ -4,6 +4,7 @@ Each check is a plain function that raises :class:`AssertionError` with a messag
 plugin and what it got wrong, so it drops into any test runner::
 
     from dadyn.testing import check_aligner, check_encoder, check_probe, check_robot, check_scaler
+    # and check_executor for an executors plugin
 
     def test_my_aligner_conforms() -> None:
         check_aligner(MyAligner)
@@ -13,7 +14,8 @@ plugin and what it got wrong, so it drops into any test runner::
 
 Each checks what its group's base class declares (:class:`~dadyn.models.aligner.Aligner`,
 :class:`~dadyn.models.encoder.Encoder`, :class:`~dadyn.models.probe.Probe`,
-:class:`~dadyn.robot.Robot`, :class:`~dadyn.data.scaler.Scaler`), after the contract every
+:class:`~dadyn.robot.Robot`, :class:`~dadyn.data.scaler.Scaler`,
+:class:`~dadyn.execution.executor.Executor`), after the contract every
 plugin meets (``name``, a frozen ``Config`` that forbids unknown keys and round-trips,
 ``from_config``).
 
@@ -45,6 +47,7 @@ from torch import nn
 from dadyn.data.features import feature_names
 from dadyn.data.scaler import Scaler, ScalerInput, Scaling
 from dadyn.errors import DadynError
+from dadyn.execution.executor import Executor
 from dadyn.models.aligner import Aligner
 from dadyn.models.encoder import Encoder
 from dadyn.models.probe import Probe
@@ -57,9 +60,11 @@ __all__ = [
     "check_config",
     "check_contract",
     "check_encoder",
+    "check_executor",
     "check_probe",
     "check_robot",
     "check_scaler",
+    "executor_job",
     "fit_aligner",
     "scaler_inputs",
 ]
@@ -677,3 +682,97 @@ def _check_constant_column(
         ) from exc
     if not np.isfinite(fitted[0].features(bad.features)).all():
         raise _fail(cls, "scaled a constant column to non-finite values")
+
+
+EXECUTOR_FAILING_JOB = 2
+"""The job of :func:`check_executor` that raises."""
+
+
+def executor_job(x: int, delay: float) -> tuple[int, int, int]:
+    """A job of :func:`check_executor`: ``x²``, the process id and torch's thread count, after
+    ``delay`` seconds; job :data:`EXECUTOR_FAILING_JOB` raises a ``ValueError`` instead."""
+    import os
+    import time
+
+    time.sleep(delay)
+    if x == EXECUTOR_FAILING_JOB:
+        raise ValueError(f"job {x} fails on purpose")
+    return x * x, os.getpid(), torch.get_num_threads()
+
+
+def _check_outcomes(cls: type, outcomes: list[tuple[int, Any]], n: int) -> None:
+    import os
+
+    indices = sorted(i for i, _ in outcomes)
+    if indices != list(range(n)):
+        raise _fail(cls, f"on_done was called for jobs {indices}, not once for each of 0 … {n - 1}")
+    for index, outcome in outcomes:
+        if index == EXECUTOR_FAILING_JOB:
+            if not (isinstance(outcome, ValueError) and "fails on purpose" in str(outcome)):
+                raise _fail(
+                    cls, f"the failing job reached on_done as {outcome!r}, not its ValueError"
+                )
+            continue
+        if isinstance(outcome, BaseException):
+            raise _fail(cls, f"job {index} failed: {type(outcome).__name__}: {outcome}")
+        value, pid, threads = outcome
+        if value != index * index:
+            raise _fail(cls, f"job {index} gave {value} to on_done, the result of another job")
+        if pid != os.getpid() and threads != 1:
+            raise _fail(cls, f"a worker process ran job {index} on {threads} torch threads, not 1")
+
+
+def check_executor(
+    cls: type, config: PluginConfig | None = None, *, workers: int = 2, n_jobs: int = 6
+) -> None:
+    """Check an executor class against the executor contract; raise AssertionError if broken.
+
+    Built by ``from_config(config, workers=workers)`` and used as a context manager, ``run``
+    of :func:`executor_job` over ``n_jobs`` jobs (job 0 the slowest, so that a parallel
+    executor ends it after others) must call ``on_done`` in this thread once per job with its
+    own index and result, whatever order they end in; the failing job's ``ValueError`` must
+    reach ``on_done`` while every other job still finishes; a job run in another process
+    must have one torch thread; an empty job list must call nothing; and the executor must
+    run jobs again after a second ``start``.
+    """
+    import threading
+
+    check_contract(cls, Executor)
+    cfg = check_config(cls, config)
+    executor = _build(cls, cfg, 0, {"workers": workers})
+    if not isinstance(executor, Executor):
+        raise _fail(cls, f"from_config built a {type(executor).__name__}, not an Executor")
+    slots = executor.slots(n_jobs)
+    if not (isinstance(slots, int) and 1 <= slots <= n_jobs):
+        raise _fail(cls, f"slots({n_jobs}) is {slots!r}, not a count from 1 to {n_jobs}")
+    jobs = [(x, 0.3 if x == 0 else 0.0) for x in range(n_jobs)]
+    for _ in range(2):
+        with executor:
+            empty, _ = _run_jobs(executor, [])
+            if empty:
+                raise _fail(cls, "called on_done for an empty job list")
+            outcomes, threads = _run_jobs(executor, jobs)
+        _check_outcomes(cls, outcomes, n_jobs)
+        if threads != {threading.get_ident()}:
+            raise _fail(cls, "called on_done from another thread than run's")
+
+
+def _run_jobs(executor: Executor, jobs: list[tuple[Any, ...]]) -> tuple[list[Any], set[int]]:
+    """The (index, outcome) pairs ``run`` gave ``on_done``, and the threads it called from."""
+    import threading
+
+    outcomes: list[tuple[int, Any]] = []
+    threads: set[int] = set()
+
+    def on_done(index: int, outcome: Any) -> None:
+        threads.add(threading.get_ident())
+        outcomes.append((index, outcome))
+
+    try:
+        executor.run(executor_job, jobs, on_done)
+    except Exception as exc:
+        raise _fail(
+            type(executor),
+            f"run raised {type(exc).__name__}: {exc}; a job's exception must reach on_done",
+        ) from exc
+    return outcomes, threads

@@ -37,7 +37,8 @@ def test_plugins_list_unknown_group() -> None:
     res = invoke("plugins", "list", "robts")
     assert res.exit_code == 1
     assert res.stderr.strip() == (
-        "error: unknown plugin group 'robts'; groups: robots, encoders, aligners, probes, scalers. "
+        "error: unknown plugin group 'robts'; groups: robots, encoders, aligners, probes, scalers, "
+        "executors. "
         "Did you mean 'robots'?"
     )
 

@@ -29,7 +29,13 @@ def _modules() -> list[tuple[Path, ast.Module]]:
 
 
 def test_the_plugin_packages_are_found() -> None:
-    assert {"dadyn_aligners", "dadyn_scalers", "dadyn_ucat", "dadyn_microcat"} <= _plugin_packages()
+    assert {
+        "dadyn_aligners",
+        "dadyn_scalers",
+        "dadyn_executors",
+        "dadyn_ucat",
+        "dadyn_microcat",
+    } <= _plugin_packages()
 
 
 def test_the_core_never_imports_a_plugin_package() -> None:

@@ -205,7 +205,8 @@ def test_unknown_group() -> None:
     with pytest.raises(UnknownPluginError) as err:
         reg.registry("robot")
     assert str(err.value) == (
-        "unknown plugin group 'robot'; groups: robots, encoders, aligners, probes, scalers. "
+        "unknown plugin group 'robot'; groups: robots, encoders, aligners, probes, scalers, "
+        "executors. "
         "Did you mean 'robots'?"
     )
 

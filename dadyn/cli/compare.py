@@ -52,6 +52,42 @@ PresetOpt = Annotated[
 MaxCellsOpt = Annotated[
     int, typer.Option(help="Refuse a grid of more cells than this, before any runs.")
 ]
+ExecutorOpt = Annotated[
+    str,
+    typer.Option(
+        help="What runs the cells: local (this machine: a spawned process pool, or this "
+        "process for one worker) or ray (a local Ray instance of --workers CPUs, or the "
+        "cluster at --ray-address; pip install 'dadyn[ray]'). See docs/compare.md."
+    ),
+]
+WorkersOpt = Annotated[
+    int | None,
+    typer.Option(
+        help="Cells run at once (default: one per CPU core; with --ray-address, the cluster's "
+        "CPUs)."
+    ),
+]
+RayAddressOpt = Annotated[
+    str | None,
+    typer.Option(
+        help="HOST:PORT of a running Ray cluster's head (`ray start --head`) to run the cells "
+        "on, with --executor ray."
+    ),
+]
+
+
+def run_options(executor: str, ray_address: str | None, workers: int | None) -> dict[str, Any]:
+    """The run options of ``compare`` and ``curve`` (``--workers``, ``--executor``,
+    ``--ray-address``) as keyword arguments of ``run_compare`` / ``run_curve``."""
+    if workers is not None and workers < 1:
+        raise CliError(f"--workers must be at least 1, got {workers}")
+    if ray_address is not None and executor != "ray":
+        raise CliError(
+            f"--ray-address is an option of --executor ray, not --executor {executor}; "
+            "add --executor ray or leave out --ray-address"
+        )
+    params = {} if ray_address is None else {"address": ray_address}
+    return {"workers": workers, "executor": executor, "executor_params": params}
 
 
 def _names(text: str, flag: str) -> tuple[str, ...]:
@@ -240,6 +276,7 @@ def _selection_table(result: CompareResult) -> Table:
 
 def _print_result(result: CompareResult, folder: Path) -> None:
     from dadyn.compare import ZERO_SHOT, best_line
+    from dadyn.compare.execute import TRACEBACK_FILE
 
     console.print(_rmse_table(result))
     if (result.paired["model"] == ZERO_SHOT).any():
@@ -257,7 +294,9 @@ def _print_result(result: CompareResult, folder: Path) -> None:
     )
     console.print(f"results in {folder}/", soft_wrap=True)
     for key, message in result.errors.items():
-        typer.echo(f"error: cell {key} failed: {message}", err=True)
+        trace = folder / "cells" / key / TRACEBACK_FILE
+        where = f" (traceback in {trace})" if trace.is_file() else ""
+        typer.echo(f"error: cell {key} failed: {message}{where}", err=True)
 
 
 def compare(
@@ -286,9 +325,7 @@ def compare(
             "parameter (-o aligners.mmd.sigma=0.5, -o encoders.gru.hidden=64).",
         ),
     ] = None,
-    workers: Annotated[
-        int | None, typer.Option(help="Cells run at once (default: one per CPU core).")
-    ] = None,
+    workers: WorkersOpt = None,
     reference: Annotated[
         str | None,
         typer.Option(
@@ -296,6 +333,8 @@ def compare(
             "recordings (default: none, when compared)."
         ),
     ] = None,
+    executor: ExecutorOpt = "local",
+    ray_address: RayAddressOpt = None,
     cache_dir: CacheOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
@@ -313,8 +352,7 @@ def compare(
     n_seeds = _seeds(seeds)
     if max_cells < 1:
         raise CliError(f"--max-cells must be at least 1, got {max_cells}")
-    if workers is not None and workers < 1:
-        raise CliError(f"--workers must be at least 1, got {workers}")
+    options = run_options(executor, ray_address, workers)
     base_items, aligner_items, encoder_items = _split_overrides(list(override or []))
     flags = {"source.name": source, "target.name": target, "train.epochs": epochs}
     grid = CompareGrid(
@@ -333,9 +371,7 @@ def compare(
     first = cells[0].config
     folder = out or Path("runs") / f"compare-{first.source.name}-to-{first.target.name}"
     with output_lock(folder), RichReporter(console, quiet=quiet) as reporter:
-        result = run_compare(
-            cells, folder, workers=workers, reporter=reporter, reference=grid.reference
-        )
+        result = run_compare(cells, folder, reporter=reporter, reference=grid.reference, **options)
     _print_result(result, folder)
     if result.errors:
         raise typer.Exit(1)

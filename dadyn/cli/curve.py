@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from dadyn.cli.compare import ExecutorOpt, RayAddressOpt, run_options
 from dadyn.cli.console import console
 from dadyn.cli.errors import CliError
 from dadyn.cli.run import (
@@ -49,6 +50,8 @@ def curve(
         typer.Option("-o", "--override", help="key=value on the base config."),
     ] = None,
     workers: Annotated[int, typer.Option(help="Cells run at once, one torch thread each.")] = 1,
+    executor: ExecutorOpt = "local",
+    ray_address: RayAddressOpt = None,
     cache_dir: CacheOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
@@ -63,8 +66,7 @@ def curve(
 
     if seeds < 1:
         raise CliError(f"--seeds must be at least 1, got {seeds}")
-    if workers < 1:
-        raise CliError(f"--workers must be at least 1, got {workers}")
+    options = run_options(executor, ray_address, workers)
     flags = {
         "source.name": source,
         "target.name": target,
@@ -76,7 +78,7 @@ def curve(
     cells = plan_curve(base, _minutes(minutes), seeds)
     folder = out or Path("runs") / f"curve-{base.source.name}-to-{base.target.name}"
     with RichReporter(console, quiet=quiet) as reporter:
-        table, ran = run_curve(cells, folder, workers=workers, reporter=reporter)
+        table, ran = run_curve(cells, folder, reporter=reporter, **options)
     files, _ = write_curve(table, folder, seeds)
     console.print((folder / "curve.md").read_text(), soft_wrap=True)
     console.print(

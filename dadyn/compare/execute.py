@@ -1,24 +1,24 @@
 """Executing a comparison: run the planned cells that are not finished, then analyse and write.
 
 A cell whose results are on disk under the same resolved config is skipped; a cell whose
-manifest holds another config is rerun, never reused. Cells run in separate processes
-(spawned, one torch thread each) when more than one worker is asked for, else in this process.
+manifest holds another config is rerun, never reused. An ``executors`` plugin runs the cells
+(:mod:`dadyn.execution`): by default ``local``, in separate processes (spawned, one torch
+thread each) when more than one worker is asked for, else in this process.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
-import multiprocessing
-import os
 import time
-from collections.abc import Callable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+import traceback
+import uuid
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import pandas as pd
-import torch
 
 from dadyn.checkpoint import CHECKPOINT_DIR
 from dadyn.compare.analyse import (
@@ -37,6 +37,7 @@ from dadyn.compare.selection import (
 )
 from dadyn.compare.sensitivity import sensitivity_table
 from dadyn.data.dataset import TransferDataset
+from dadyn.execution import DEFAULT_EXECUTOR, Executor, Tally, create_executor
 from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
 from dadyn.progress import NullReporter, Reporter
 from dadyn.report import compare as report
@@ -85,13 +86,24 @@ def is_finished(out: Path, cell: Cell) -> bool:
     return isinstance(manifest, dict) and manifest.get("config") == cell.config_json()
 
 
-_WORKER_DATA: dict[str, TransferDataset] = {}
-"""A worker process's datasets, loaded once per data config for all the cells it runs."""
+TRACEBACK_FILE = "traceback.txt"
+"""A failed cell's traceback, in its folder (removed when the cell next succeeds)."""
+
+_WORKER_DATA: dict[str, dict[str, TransferDataset]] = {}
+"""A process's datasets per data config, for every cell of one comparison it runs (keyed by
+the comparison's id: a Ray worker may outlive a comparison, and keeps only the latest's)."""
 
 
 def _data_key(config: ExperimentConfig) -> str:
     dump = config.model_dump(mode="json")
     return json.dumps({k: dump[k] for k in ("source", "target", "window", "scaler")})
+
+
+def _worker_datasets(run: str) -> dict[str, TransferDataset]:
+    if run not in _WORKER_DATA:
+        _WORKER_DATA.clear()
+        _WORKER_DATA[run] = {}
+    return _WORKER_DATA[run]
 
 
 def _run_cell(
@@ -100,20 +112,38 @@ def _run_cell(
     datasets: dict[str, TransferDataset] | None = None,
 ) -> float:
     """Run one cell into ``folder`` (overwriting it), resuming the training stages an
-    interrupted attempt checkpointed there; returns its wall time in seconds."""
+    interrupted attempt checkpointed there, on ``datasets`` (each data config's, filled as
+    needed; None: loaded for this cell alone); returns its wall time in seconds. A cell that
+    raises leaves its traceback in ``folder`` (:data:`TRACEBACK_FILE`)."""
+    try:
+        return _train_cell(config_json, Path(folder), {} if datasets is None else datasets)
+    except Exception:
+        with contextlib.suppress(OSError):
+            Path(folder).mkdir(parents=True, exist_ok=True)
+            Path(folder, TRACEBACK_FILE).write_text(traceback.format_exc())
+        raise
+
+
+def _cell_job(config_json: dict[str, Any], folder: str, run: str) -> float:
+    """One cell as an executor's job: :func:`_run_cell` on this process's datasets of the
+    comparison ``run``."""
+    return _run_cell(config_json, folder, _worker_datasets(run))
+
+
+def _train_cell(
+    config_json: dict[str, Any], folder: Path, datasets: dict[str, TransferDataset]
+) -> float:
     config = ExperimentConfig.model_validate(config_json)
-    datasets = _WORKER_DATA if datasets is None else datasets
     key = _data_key(config)
     if key not in datasets:
         datasets[key] = load_dataset(config)
     started = time.perf_counter()
-    results = run_experiment(
-        config, data=datasets[key], checkpoint_dir=Path(folder) / CHECKPOINT_DIR
-    )
+    results = run_experiment(config, data=datasets[key], checkpoint_dir=folder / CHECKPOINT_DIR)
     wall = time.perf_counter() - started
-    (Path(folder) / COMPLETE_FILE).unlink(missing_ok=True)
-    write_selection_inputs(results.selection_inputs, Path(folder))
-    write_run(results, Path(folder), force=True, wall_time=wall)
+    (folder / COMPLETE_FILE).unlink(missing_ok=True)
+    (folder / TRACEBACK_FILE).unlink(missing_ok=True)
+    write_selection_inputs(results.selection_inputs, folder)
+    write_run(results, folder, force=True, wall_time=wall)
     return wall
 
 
@@ -133,39 +163,27 @@ def _load_datasets(cells: Sequence[Cell]) -> dict[str, TransferDataset]:
     return datasets
 
 
-def _init_worker(threads: int) -> None:
-    torch.set_num_threads(threads)
-
-
 def _run_cells(
     todo: Sequence[Cell],
     out: Path,
-    n_workers: int,
+    executor: Executor,
     datasets: dict[str, TransferDataset],
     done: Callable[[Cell, BaseException | None], None],
 ) -> None:
-    """Run ``todo`` (in this process, on ``datasets``, for one worker; else in a spawned
-    process pool), calling ``done(cell, error or None)`` as each cell ends."""
-    if n_workers <= 1:
-        for cell in todo:
-            try:
-                _run_cell(cell.config_json(), str(cell_dir(out, cell)), datasets)
-            except Exception as exc:
-                done(cell, exc)
-            else:
-                done(cell, None)
-        return
-    with ProcessPoolExecutor(
-        max_workers=n_workers,
-        mp_context=multiprocessing.get_context("spawn"),
-        initializer=_init_worker,
-        initargs=(1,),
-    ) as pool:
-        futures: dict[Future[float], Cell] = {
-            pool.submit(_run_cell, c.config_json(), str(cell_dir(out, c))): c for c in todo
-        }
-        for future in as_completed(futures):
-            done(futures[future], future.exception())
+    """Run ``todo`` on ``executor`` (a cell run in this process reads ``datasets``), calling
+    ``done(cell, error or None)`` as each cell ends."""
+    run = uuid.uuid4().hex
+    _WORKER_DATA.clear()
+    _WORKER_DATA[run] = datasets
+    jobs = [(c.config_json(), str(cell_dir(out, c)), run) for c in todo]
+
+    def ended(index: int, outcome: Any) -> None:
+        done(todo[index], outcome if isinstance(outcome, BaseException) else None)
+
+    try:
+        executor.run(_cell_job, jobs, ended)
+    finally:
+        _WORKER_DATA.clear()
 
 
 def _zero_shot_rmse(out: Path, cell: Cell) -> dict[str, float]:
@@ -192,6 +210,8 @@ def run_compare(
     workers: int | None = None,
     reporter: Reporter | None = None,
     reference: str | None = None,
+    executor: str = DEFAULT_EXECUTOR,
+    executor_params: Mapping[str, Any] | None = None,
 ) -> CompareResult:
     """Run the unfinished cells, then write the table, plot and divergences.
 
@@ -202,22 +222,28 @@ def run_compare(
     out
         The comparison folder; cells go to ``out/cells``.
     workers
-        Processes running cells at once (default: one per CPU core, at most one per cell);
-        1 runs them in this process.
+        Cells run at once (default: one per CPU core, at most one per cell; on a Ray
+        cluster, its CPUs); with the ``local`` executor, 1 runs them in this process.
     reporter
-        Receives a ``cells`` stage (one unit per cell run) and a ``divergence`` stage.
+        Receives a ``cells`` stage (one unit per cell run, with the cells done, running and
+        failed) and a ``divergence`` stage.
     reference
         The aligner the others are compared against, paired
         (:func:`~dadyn.compare.plan.reference_aligner`: None is ``none`` when compared).
+    executor, executor_params
+        The ``executors`` plugin that runs the cells (``local``, ``ray``) and its parameters
+        (``ray``: ``address``); refused before any cell runs when it cannot be used.
 
     Returns
     -------
     CompareResult
-        Per-cell status (skipped, ran, rerun or failed, with the error), the table, the
-        divergences, the best combination, the files written and the paired differences.
+        Per-cell status (skipped, ran, rerun or failed, with the error; a failed cell's
+        traceback is in its folder), the table, the divergences, the best combination, the
+        files written and the paired differences.
     """
     _check_cells(cells, workers)
     ref = reference_aligner(reference, [c.aligner for c in cells])
+    runner = create_executor(executor, executor_params, workers=workers)
     reporter = reporter or NullReporter()
     out.mkdir(parents=True, exist_ok=True)
     status: dict[str, CellStatus] = {}
@@ -229,21 +255,25 @@ def run_compare(
             todo.append(cell)
             status[cell.key] = "rerun" if (cell_dir(out, cell) / "results.json").exists() else "ran"
     errors: dict[str, str] = {}
+    if not todo:
+        reporter.start("cells", 0)
+        reporter.end("cells")
+    else:
+        with runner:
+            tally = Tally(len(todo), runner.slots(len(todo)))
 
-    def done(cell: Cell, exc: BaseException | None) -> None:
-        if exc is not None:
-            status[cell.key] = "failed"
-            errors[cell.key] = f"{type(exc).__name__}: {exc}"
-            reporter.advance("cells", {"failed": float(len(errors))})
-        else:
-            reporter.advance("cells", _zero_shot_rmse(out, cell))
+            def done(cell: Cell, exc: BaseException | None) -> None:
+                if exc is not None:
+                    status[cell.key] = "failed"
+                    errors[cell.key] = f"{type(exc).__name__}: {exc}"
+                    reporter.advance("cells", tally.end(False))
+                else:
+                    reporter.advance("cells", {**tally.end(True), **_zero_shot_rmse(out, cell)})
 
-    n_workers = min(len(todo), workers or os.cpu_count() or 1)
-    datasets = _load_datasets(todo)
-    reporter.start("cells", len(todo))
-    _run_cells(todo, out, n_workers, datasets, done)
-    reporter.end("cells")
-
+            datasets = _load_datasets(todo)
+            reporter.start("cells", len(todo))
+            _run_cells(todo, out, runner, datasets, done)
+            reporter.end("cells")
     return _analyse(out, list(cells), status, errors, ref, reporter)
 
 

@@ -11,15 +11,15 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
+from dadyn.errors import DadynError
+from dadyn.execution import DEFAULT_EXECUTOR, Tally, create_executor
 from dadyn.experiment.budget import check_budgets
 from dadyn.experiment.config import ExperimentConfig, TargetLabels, resolve_config
 from dadyn.experiment.rows import TARGET_ONLY
@@ -92,12 +92,8 @@ def _finished(folder: Path, cell: CurveCell) -> bool:
     return config == cell.config_json() and (folder / "results.csv").is_file()
 
 
-def _run_cell(config_json: dict[str, Any], folder: str, threads: int | None) -> None:
+def _run_cell(config_json: dict[str, Any], folder: str) -> None:
     """Run one cell and write its table and config into ``folder``."""
-    if threads is not None:
-        import torch
-
-        torch.set_num_threads(threads)
     config = ExperimentConfig.model_validate(config_json)
     res = run_experiment(config)
     out = Path(folder)
@@ -108,33 +104,51 @@ def _run_cell(config_json: dict[str, Any], folder: str, threads: int | None) -> 
     (out / "config.json").write_text(json.dumps(config_json, indent=2) + "\n")
 
 
+class CurveError(DadynError):
+    """Cells of a curve that raised; the others ran and are kept for the rerun."""
+
+
 def run_curve(
     cells: Sequence[CurveCell],
     out: Path,
     *,
     workers: int = 1,
     reporter: Reporter | None = None,
+    executor: str = DEFAULT_EXECUTOR,
+    executor_params: Mapping[str, Any] | None = None,
 ) -> tuple[pd.DataFrame, int]:
-    """Run the cells not finished under ``out`` (in ``workers`` processes, one torch thread
-    each, when more than one), and gather every cell's table: the ``curve.csv`` frame, and how
-    many cells ran."""
+    """Run the cells not finished under ``out`` and gather every cell's table: the
+    ``curve.csv`` frame, and how many cells ran.
+
+    The cells run on the ``executor`` plugin (``local``: in this process for one worker,
+    else in ``workers`` spawned processes, one torch thread each; ``ray``: Ray tasks, with
+    ``executor_params`` such as ``address``), which is refused before any cell trains when it
+    cannot be used. A cell that raises is reported (``failed`` in the progress) and the
+    others go on; then a :class:`CurveError` names every failed cell.
+    """
     reporter = reporter or NullReporter()
+    runner = create_executor(executor, executor_params, workers=workers)
     check_curve_budgets(cells)
     todo = [c for c in cells if not _finished(out / "cells" / c.key, c)]
+    failed: dict[str, str] = {}
     reporter.start("curve", len(todo))
-    if workers > 1 and len(todo) > 1:
-        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            jobs = [
-                pool.submit(_run_cell, c.config_json(), str(out / "cells" / c.key), 1) for c in todo
-            ]
-            for job in jobs:
-                job.result()
-                reporter.advance("curve", {})
-    else:
-        for c in todo:
-            _run_cell(c.config_json(), str(out / "cells" / c.key), None)
-            reporter.advance("curve", {})
+    if todo:
+        with runner:
+            tally = Tally(len(todo), runner.slots(len(todo)))
+
+            def ended(index: int, outcome: Any) -> None:
+                if isinstance(outcome, BaseException):
+                    failed[todo[index].key] = f"{type(outcome).__name__}: {outcome}"
+                reporter.advance("curve", tally.end(not isinstance(outcome, BaseException)))
+
+            jobs = [(c.config_json(), str(out / "cells" / c.key)) for c in todo]
+            runner.run(_run_cell, jobs, ended)
     reporter.end("curve")
+    if failed:
+        raise CurveError(
+            f"{len(failed)} of {len(todo)} curve cells failed (the others are kept; rerun to "
+            "retry): " + "; ".join(f"{k}: {m}" for k, m in failed.items())
+        )
     frames = []
     for c in cells:
         table = pd.read_csv(out / "cells" / c.key / "results.csv")

@@ -1,0 +1,164 @@
+"""``ray``: the jobs as Ray tasks, on a local Ray instance or on a cluster dadyn joins.
+
+Ray is imported only when the executor is built, so that the plugin lists and loads without
+it; building it without Ray says how to install it.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import logging
+import os
+import socket
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from pydantic import Field
+
+from dadyn.execution import Executor, ExecutorError, Job, OnDone, one_torch_thread
+from dadyn.plugin import PluginConfig
+
+START_A_CLUSTER = (
+    "start one with `ray start --head` on the head node (it prints the address, HOST:6379), "
+    "or leave out --ray-address to start a local Ray instance"
+)
+
+
+class RayConfig(PluginConfig):
+    """Where the Ray tasks run."""
+
+    address: str | None = Field(
+        default=None,
+        description="HOST:PORT (or ray://HOST:PORT) of a running Ray cluster's head to join; "
+        "None starts a local Ray instance with `workers` CPUs",
+    )
+    connect_timeout_s: float = Field(
+        default=5.0, gt=0, description="seconds to wait for the cluster's address to answer"
+    )
+
+
+def _call(fn: Callable[..., Any], job: Job) -> Any:
+    """One job in a Ray worker process, on one torch thread."""
+    one_torch_thread()
+    return fn(*job)
+
+
+def _host_port(address: str) -> tuple[str, int]:
+    """``HOST:PORT`` of ``address`` (a ``ray://`` prefix allowed), or an error saying how to
+    write it."""
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    host = host.strip("[]")
+    if not sep or not host or not port.isdigit():
+        raise ExecutorError(
+            f"--ray-address {address!r} is not HOST:PORT; give the head node's address, "
+            "e.g. --ray-address 10.0.0.1:6379"
+        )
+    return host, int(port)
+
+
+def check_reachable(address: str, timeout_s: float) -> None:
+    """Refuse, within ``timeout_s`` seconds, a cluster address nothing answers at (Ray itself
+    retries for minutes)."""
+    host, port = _host_port(address)
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except OSError as exc:
+        why = "no answer" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
+        raise ExecutorError(
+            f"cannot reach a Ray cluster at {address} ({why} within {timeout_s:g} s); "
+            f"{START_A_CLUSTER}"
+        ) from None
+
+
+def _cause(exc: BaseException) -> BaseException:
+    """The exception a task raised, out of Ray's wrapper (which repeats its traceback)."""
+    from ray.exceptions import RayTaskError
+
+    cause = getattr(exc, "cause", None)
+    return cause if isinstance(exc, RayTaskError) and isinstance(cause, BaseException) else exc
+
+
+class RayExecutor(Executor):
+    """Runs each job as a Ray task of one CPU.
+
+    Without ``address``, :meth:`start` starts a local Ray instance of ``workers`` CPUs (one
+    per core by default; no dashboard) and :meth:`close` shuts it down; with ``address`` it
+    joins that cluster, where ``workers`` (default: the cluster's CPUs) caps the tasks in
+    flight. A process already connected to Ray (a notebook, a test session) keeps its
+    connection, which the executor neither starts nor shuts down.
+    """
+
+    name = "ray"
+    Config = RayConfig
+
+    def __init__(self, config: RayConfig, *, workers: int | None = None) -> None:
+        super().__init__(config, workers=workers)
+        if importlib.util.find_spec("ray") is None:
+            raise ExecutorError(
+                "--executor ray needs Ray, which is not installed: pip install 'dadyn[ray]'"
+            )
+        self.address = config.address
+        self.timeout_s = config.connect_timeout_s
+        self._started = False
+
+    def start(self) -> None:
+        import ray
+
+        if ray.is_initialized():
+            return
+        quiet = {"include_dashboard": False, "logging_level": logging.ERROR}
+        if self.address is None:
+            ray.init(num_cpus=self.workers or os.cpu_count() or 1, **quiet)
+        else:
+            check_reachable(self.address, self.timeout_s)
+            try:
+                ray.init(address=self.address, **quiet)
+            except (ConnectionError, RuntimeError, TimeoutError) as exc:
+                raise ExecutorError(
+                    f"cannot join the Ray cluster at {self.address}: {exc}; {START_A_CLUSTER}"
+                ) from exc
+        self._started = True
+
+    def close(self) -> None:
+        if self._started:
+            import ray
+
+            ray.shutdown()
+            self._started = False
+
+    def slots(self, n_jobs: int) -> int:
+        if self.workers is None and self.address is not None:
+            import ray
+
+            cpus = int(ray.cluster_resources().get("CPU", 1)) if ray.is_initialized() else 1
+            return max(1, min(n_jobs, cpus))
+        return super().slots(n_jobs)
+
+    def run(self, fn: Callable[..., Any], jobs: Sequence[Job], on_done: OnDone) -> None:
+        import ray
+
+        if not jobs:
+            return
+        if not ray.is_initialized():
+            raise ExecutorError("the ray executor runs jobs only once started (with executor:)")
+        task = ray.remote(num_cpus=1)(_call)
+        waiting = iter(enumerate(jobs))
+        flying: dict[Any, int] = {}
+
+        def submit() -> None:
+            item = next(waiting, None)
+            if item is not None:
+                flying[task.remote(fn, item[1])] = item[0]
+
+        for _ in range(self.slots(len(jobs))):
+            submit()
+        while flying:
+            [ref], _ = ray.wait(list(flying), num_returns=1)
+            index = flying.pop(ref)
+            try:
+                outcome = ray.get(ref)
+            except Exception as exc:
+                outcome = _cause(exc)
+            submit()
+            on_done(index, outcome)
