@@ -16,7 +16,8 @@ repeat:
 - relative to the mean cell time (each cell's own ``wall_time_s`` under the local executor),
 
 and the medians over repeats are printed, with Ray's start-up and shut-down time beside them
-(paid once per command, not per cell).
+(paid once per command, not per cell), and whether every cell's ``results.csv`` and
+``results_per_recording.csv`` are byte-identical under both executors.
 """
 
 from __future__ import annotations
@@ -70,16 +71,26 @@ def _run(cells: list[Cell], out: Path, executor: str, workers: int) -> dict[str,
     return {"cells": clock.walls["cells"], "total": total, "mean_cell": statistics.mean(walls)}
 
 
+def _identical(cells: list[Cell], one: Path, other: Path) -> bool:
+    """Whether every cell's result files hold the same bytes in both comparison folders."""
+    return all(
+        (cell_dir(one, c) / name).read_bytes() == (cell_dir(other, c) / name).read_bytes()
+        for c in cells
+        for name in ("results.csv", "results_per_recording.csv")
+    )
+
+
 def measure(epochs: int, seeds: int, workers: int, repeats: int) -> dict[str, Any]:
     """Time the grid ``repeats`` times with each executor; per-repeat figures and medians."""
     cells = _cells(epochs, seeds)
     load_dataset(cells[0].config)
-    rows = []
+    rows, identical = [], []
     with tempfile.TemporaryDirectory(prefix="dadyn-executor-bench-") as tmp:
         for k in range(repeats):
             order = ("local", "ray") if k % 2 == 0 else ("ray", "local")
             got = {ex: _run(cells, Path(tmp) / f"{ex}-{k}", ex, workers) for ex in order}
             local, ray = got["local"], got["ray"]
+            same = _identical(cells, Path(tmp) / f"local-{k}", Path(tmp) / f"ray-{k}")
             per_cell = (ray["cells"] - local["cells"]) / len(cells)
             rows.append(
                 {
@@ -92,9 +103,17 @@ def measure(epochs: int, seeds: int, workers: int, repeats: int) -> dict[str, An
                     - (local["total"] - local["cells"]),
                 }
             )
-            print(json.dumps({"repeat": k, **{n: round(v, 4) for n, v in rows[-1].items()}}))
+            shown = {n: round(v, 4) for n, v in rows[-1].items()}
+            print(json.dumps({"repeat": k, **shown, "identical_results": same}))
+            identical.append(same)
     medians = {name: statistics.median(r[name] for r in rows) for name in rows[0]}
-    return {"cells": len(cells), "workers": workers, "epochs": epochs, "medians": medians}
+    return {
+        "cells": len(cells),
+        "workers": workers,
+        "epochs": epochs,
+        "identical_results": all(identical),
+        "medians": medians,
+    }
 
 
 def main() -> None:
@@ -111,7 +130,8 @@ def main() -> None:
         f"{summary['cells']} cells, {args.workers} workers, {args.epochs} epochs: mean cell "
         f"{m['mean_cell_s']:.1f} s; local {m['local_s']:.1f} s, ray {m['ray_s']:.1f} s; Ray's "
         f"overhead {m['overhead_per_cell_s']:+.2f} s per cell = {m['overhead_rel']:+.1%} of a "
-        f"cell (medians of {args.repeats}); Ray start + stop {m['ray_start_stop_s']:.1f} s"
+        f"cell (medians of {args.repeats}); Ray start + stop {m['ray_start_stop_s']:.1f} s; "
+        f"cell results {'identical' if summary['identical_results'] else 'DIFFERENT'}"
     )
 
 

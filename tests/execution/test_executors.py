@@ -182,3 +182,16 @@ def test_bad_executor_options_are_one_line_before_any_cell_runs(
     line = _one_line_error(command(data_dirs, out, "--executor", "ray"))
     assert line.endswith("needs Ray, which is not installed: pip install 'dadyn[ray]'")
     assert not (out / "cells").exists()
+
+
+@pytest.mark.slow
+def test_a_curve_cell_that_raises_is_named_after_the_others_ran(data_dirs, tmp_path: Path) -> None:
+    out = tmp_path / "curve"
+    (out / "cells").mkdir(parents=True)
+    (out / "cells" / "min0-seed0").write_text("a file where the cell folder goes")
+    line = _one_line_error(_curve(data_dirs, out, "--minutes", "0,0.3"))
+    assert line.startswith(
+        "error: 1 of 2 curve cells failed (the others are kept; rerun to retry): "
+        "min0-seed0: FileExistsError: "
+    ), line
+    assert (out / "cells" / "min0.3-seed0" / "results.csv").is_file()
