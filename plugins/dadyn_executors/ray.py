@@ -82,11 +82,12 @@ def _cause(exc: BaseException) -> BaseException:
 class RayExecutor(Executor):
     """Runs each job as a Ray task of one CPU.
 
-    Without ``address``, :meth:`start` starts a local Ray instance of ``workers`` CPUs (one
-    per core by default; no dashboard) and :meth:`close` shuts it down; with ``address`` it
-    joins that cluster, where ``workers`` (default: the cluster's CPUs) caps the tasks in
-    flight. A process already connected to Ray (a notebook, a test session) keeps its
-    connection, which the executor neither starts nor shuts down.
+    Without ``address``, :meth:`start` starts a new local Ray instance of ``workers`` CPUs
+    (one per core by default; no dashboard; ``RAY_ADDRESS`` ignored) and :meth:`close` shuts
+    it down; with ``address`` it joins that cluster, where ``workers`` (default: the
+    cluster's CPUs) caps the tasks in flight. A process already connected to Ray (a
+    notebook, a test session) keeps its connection: the executor neither starts nor shuts
+    it down.
     """
 
     name = "ray"
@@ -109,7 +110,7 @@ class RayExecutor(Executor):
             return
         quiet = {"include_dashboard": False, "logging_level": logging.ERROR}
         if self.address is None:
-            ray.init(num_cpus=self.workers or os.cpu_count() or 1, **quiet)
+            ray.init(address="local", num_cpus=self.workers or os.cpu_count() or 1, **quiet)
         else:
             check_reachable(self.address, self.timeout_s)
             try:
@@ -141,7 +142,9 @@ class RayExecutor(Executor):
         if not jobs:
             return
         if not ray.is_initialized():
-            raise ExecutorError("the ray executor runs jobs only once started (with executor:)")
+            raise ExecutorError(
+                "start the ray executor before run: use it as a context manager (with executor:)"
+            )
         task = ray.remote(num_cpus=1)(_call)
         waiting = iter(enumerate(jobs))
         flying: dict[Any, int] = {}

@@ -16,14 +16,25 @@ import ray
 
 from dadyn.cli import app
 from dadyn.compare.execute import TRACEBACK_FILE
-from dadyn.testing import check_executor
-from dadyn_executors.ray import RayExecutor
+from dadyn.testing import check_executor, executor_job
+from dadyn_executors.ray import RayConfig, RayExecutor
 from tests.compare.toy import compare_args, runner
 from tests.method.toy import toy_cli_args
 
 pytestmark = pytest.mark.slow
 
 CELL_FILES = ("results.csv", "results_per_recording.csv")
+
+
+def test_the_executor_starts_and_shuts_down_its_own_ray_instance() -> None:
+    assert not ray.is_initialized()
+    outcomes: list[tuple[int, Any]] = []
+    with RayExecutor(RayConfig(), workers=1) as executor:
+        assert ray.cluster_resources()["CPU"] == 1
+        executor.run(executor_job, [(3, 0.0), (2, 0.0)], lambda i, o: outcomes.append((i, o)))
+    assert not ray.is_initialized()
+    assert outcomes[0][0] == 0 and outcomes[0][1][0] == 9 and outcomes[0][1][2] == 1
+    assert outcomes[1][0] == 1 and isinstance(outcomes[1][1], ValueError)
 
 
 @pytest.fixture(scope="module")
