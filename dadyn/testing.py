@@ -689,15 +689,19 @@ EXECUTOR_FAILING_JOB = 2
 
 
 def executor_job(x: int, delay: float) -> tuple[int, int, int]:
-    """A job of :func:`check_executor`: ``x²``, the process id and torch's thread count, after
-    ``delay`` seconds; job :data:`EXECUTOR_FAILING_JOB` raises a ``ValueError`` instead."""
+    """A job of :func:`check_executor`: ``x²``, the process id and the most threads any of
+    torch, BLAS or OpenMP would use, after ``delay`` seconds; job :data:`EXECUTOR_FAILING_JOB`
+    raises a ``ValueError`` instead."""
     import os
     import time
+
+    from threadpoolctl import threadpool_info
 
     time.sleep(delay)
     if x == EXECUTOR_FAILING_JOB:
         raise ValueError(f"job {x} fails on purpose")
-    return x * x, os.getpid(), torch.get_num_threads()
+    pools = [int(pool["num_threads"]) for pool in threadpool_info()]
+    return x * x, os.getpid(), max([torch.get_num_threads(), *pools])
 
 
 def _check_outcomes(cls: type, outcomes: list[tuple[int, Any]], n: int) -> None:
@@ -719,7 +723,11 @@ def _check_outcomes(cls: type, outcomes: list[tuple[int, Any]], n: int) -> None:
         if value != index * index:
             raise _fail(cls, f"job {index} gave {value} to on_done, the result of another job")
         if pid != os.getpid() and threads != 1:
-            raise _fail(cls, f"a worker process ran job {index} on {threads} torch threads, not 1")
+            raise _fail(
+                cls,
+                f"a worker process ran job {index} on {threads} torch, BLAS or OpenMP "
+                "threads, not 1",
+            )
 
 
 def check_executor(
@@ -732,8 +740,8 @@ def check_executor(
     executor ends it after others) must call ``on_done`` in this thread once per job with its
     own index and result, whatever order they end in; the failing job's ``ValueError`` must
     reach ``on_done`` while every other job still finishes; a job run in another process
-    must have one torch thread; an empty job list must call nothing; and the executor must
-    run jobs again after a second ``start``.
+    must have one torch, BLAS and OpenMP thread; an empty job list must call nothing; and the
+    executor must run jobs again after a second ``start``.
     """
     import threading
 

@@ -9,7 +9,7 @@ from dadyn.execution.executor import (
     OnDone,
     Tally,
     create_executor,
-    one_torch_thread,
+    one_thread,
 )
 
 __all__ = [
@@ -20,5 +20,5 @@ __all__ = [
     "OnDone",
     "Tally",
     "create_executor",
-    "one_torch_thread",
+    "one_thread",
 ]

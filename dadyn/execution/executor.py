@@ -34,12 +34,22 @@ class ExecutorError(DadynError):
     an option of another executor."""
 
 
-def one_torch_thread() -> None:
-    """Give torch one thread in a worker process: cells run side by side, one a core, and
-    the numbers match a run on one thread whatever the core count."""
-    import torch
+ONE_THREAD_ENV: tuple[str, ...] = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+"""What a BLAS or OpenMP library loaded later reads for its thread count."""
 
+
+def one_thread() -> None:
+    """Give torch, and the BLAS and OpenMP pools numpy and scikit-learn use, one thread in a
+    worker process: cells run side by side, one a core, without oversubscribing the cores
+    (each pool defaults to one thread per core), and the numbers match a run on one thread
+    whatever the core count. The pools already loaded are limited now; one loaded later
+    (the cell's first ``import scipy``) reads :data:`ONE_THREAD_ENV`."""
+    import torch
+    from threadpoolctl import threadpool_limits
+
+    os.environ.update(dict.fromkeys(ONE_THREAD_ENV, "1"))
     torch.set_num_threads(1)
+    threadpool_limits(limits=1)
 
 
 class Executor(Plugin, ABC):
@@ -52,7 +62,7 @@ class Executor(Plugin, ABC):
     workers
         Jobs run at once; None leaves it to the executor (one per CPU core, or a cluster's
         CPUs). An executor running jobs in other processes gives each process one torch
-        thread (:func:`one_torch_thread`).
+        thread (:func:`one_thread`).
 
     Use it as a context manager: :meth:`start` acquires what :meth:`run` needs (and refuses,
     with an :class:`ExecutorError`, before any job runs), :meth:`close` releases what

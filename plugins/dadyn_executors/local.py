@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from typing import Any
 
-from dadyn.execution import Executor, Job, OnDone, one_torch_thread
+from dadyn.execution import Executor, Job, OnDone, one_thread
 
 
 class LocalExecutor(Executor):
@@ -31,7 +31,7 @@ class LocalExecutor(Executor):
         with ProcessPoolExecutor(
             max_workers=slots,
             mp_context=multiprocessing.get_context("spawn"),
-            initializer=one_torch_thread,
+            initializer=one_thread,
         ) as pool:
             futures: dict[Future[Any], int] = {
                 pool.submit(fn, *job): index for index, job in enumerate(jobs)

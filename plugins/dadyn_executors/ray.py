@@ -15,7 +15,7 @@ from typing import Any
 
 from pydantic import Field
 
-from dadyn.execution import Executor, ExecutorError, Job, OnDone, one_torch_thread
+from dadyn.execution import Executor, ExecutorError, Job, OnDone, one_thread
 from dadyn.plugin import PluginConfig
 
 START_A_CLUSTER = (
@@ -39,7 +39,7 @@ class RayConfig(PluginConfig):
 
 def _call(fn: Callable[..., Any], job: Job) -> Any:
     """One job in a Ray worker process, on one torch thread."""
-    one_torch_thread()
+    one_thread()
     return fn(*job)
 
 

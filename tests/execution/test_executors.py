@@ -62,6 +62,38 @@ class _MixesUpJobs(LocalExecutor):
         super().run(fn, jobs, lambda i, outcome: on_done((i + 1) % len(jobs), outcome))
 
 
+def _torch_thread_only() -> None:
+    """A worker initialiser that leaves numpy's BLAS on four threads."""
+    import torch
+    from threadpoolctl import threadpool_limits
+
+    torch.set_num_threads(1)
+    threadpool_limits(limits=4)
+
+
+class _ManyBlasThreads(Executor):
+    """A pool whose workers keep torch on one thread but give BLAS four."""
+
+    name = "blas"
+
+    def run(self, fn: Callable[..., Any], jobs: Sequence[Job], on_done: OnDone) -> None:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(2, mp_context=context, initializer=_torch_thread_only) as pool:
+            futures = [pool.submit(fn, *job) for job in jobs]
+            for index, future in enumerate(futures):
+                exc = future.exception()
+                on_done(index, exc if exc is not None else future.result())
+
+
+@pytest.mark.slow
+def test_check_executor_catches_blas_threads_in_a_worker() -> None:
+    with pytest.raises(AssertionError, match="on 4 torch, BLAS or OpenMP threads, not 1"):
+        check_executor(_ManyBlasThreads, workers=2)
+
+
 @pytest.mark.parametrize(
     ("cls", "message"),
     [
