@@ -37,6 +37,13 @@ class RayConfig(PluginConfig):
     )
 
 
+LOCAL_WORKER_NICENESS = 0
+"""The niceness of a local instance's workers: the dadyn process's own, as the local
+executor's workers have. Ray's default (15) lets any other job on the machine take the CPU
+from the cells: on the shared 2-core machine, beside a running ``dadyn compare``, four cells
+took 1011 s under Ray against 56 s under the local pool."""
+
+
 def _call(fn: Callable[..., Any], job: Job) -> Any:
     """One job in a Ray worker process, on one torch thread."""
     one_thread()
@@ -110,7 +117,12 @@ class RayExecutor(Executor):
             return
         quiet = {"include_dashboard": False, "logging_level": logging.ERROR}
         if self.address is None:
-            ray.init(address="local", num_cpus=self.workers or os.cpu_count() or 1, **quiet)
+            ray.init(
+                address="local",
+                num_cpus=self.workers or os.cpu_count() or 1,
+                _system_config={"worker_niceness": LOCAL_WORKER_NICENESS},
+                **quiet,
+            )
         else:
             check_reachable(self.address, self.timeout_s)
             try:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import logging
+import os
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -26,13 +27,21 @@ pytestmark = pytest.mark.slow
 CELL_FILES = ("results.csv", "results_per_recording.csv")
 
 
+def _niceness() -> int:
+    return os.nice(0)
+
+
 def test_the_executor_starts_and_shuts_down_its_own_ray_instance() -> None:
+    """...with its workers at this process's priority (Ray's default lowers it to 15)."""
     assert not ray.is_initialized()
     outcomes: list[tuple[int, Any]] = []
     with RayExecutor(RayConfig(), workers=1) as executor:
         assert ray.cluster_resources()["CPU"] == 1
         executor.run(executor_job, [(3, 0.0), (2, 0.0)], lambda i, o: outcomes.append((i, o)))
+        nice: list[Any] = []
+        executor.run(_niceness, [()], lambda i, o: nice.append(o))
     assert not ray.is_initialized()
+    assert nice == [os.nice(0)]
     assert outcomes[0][0] == 0 and outcomes[0][1][0] == 9 and outcomes[0][1][2] == 1
     assert outcomes[1][0] == 1 and isinstance(outcomes[1][1], ValueError)
 
