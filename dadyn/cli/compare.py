@@ -256,16 +256,19 @@ def _selection_table(result: CompareResult) -> Table:
     ranks = result.selection_ranks
     table = Table(
         title="label-free selection of the zero-shot model: Spearman ρ against the target "
-        "RMSE vx (over cells / over combinations), the cell each score picks"
+        "RMSE vx (over cells / distinct models / combinations), the cell each score picks"
     )
-    for col in ("score", "ρ cells", "ρ combinations", "picks", "its RMSE vx", "best RMSE vx"):
+    columns = ("score", "ρ cells", "ρ models", "ρ combinations", "picks", "its RMSE vx")
+    for col in (*columns, "best RMSE vx"):
         table.add_column(col, justify="left" if col in ("score", "picks") else "right")
     cells = ranks[ranks["over"] == "cells"].set_index("score")
+    models = ranks[ranks["over"] == "models"].set_index("score")
     combos = ranks[ranks["over"] == "combinations"].set_index("score")
     for score, r in cells.iterrows():
         table.add_row(
             str(score),
             f"{r['spearman_rho']:.3f}",
+            f"{models.loc[score, 'spearman_rho']:.3f}",
             f"{combos.loc[score, 'spearman_rho']:.3f}",
             str(r["picked"]),
             f"{r['picked_error']:.4f}",

@@ -9,6 +9,7 @@ the target's training windows, with those windows' inputs and latents and the so
 
 from __future__ import annotations
 
+import hashlib
 import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -28,8 +29,16 @@ SELECTION_MODEL = ZERO_SHOT
 """The model the scores rank: the row that sees no target label."""
 TRUTH = "target_rmse_vx"
 """The true error the scores are ranked against: the model's target test RMSE vx."""
-SELECTION_COLUMNS = ["cell", *KEYS_OF_CELL, *SCORES, *DIAGNOSTICS, TRUTH]
-RANKED_OVER = {"cells": "every cell (seed by seed)", "combinations": "seed means per combination"}
+MODEL_ID = "model_id"
+"""A fingerprint of the cell's zero-shot model (:func:`model_fingerprint`): cells that share
+it hold the same model."""
+SELECTION_COLUMNS = ["cell", *KEYS_OF_CELL, *SCORES, *DIAGNOSTICS, TRUTH, MODEL_ID]
+RANKED_OVER = {
+    "cells": "every cell (seed by seed)",
+    "models": "every distinct model (cells with the same model_id, such as an aligner that "
+    "λ_align = 0 switches off, count once)",
+    "combinations": "seed means per combination",
+}
 
 
 def write_selection_inputs(arrays: Mapping[str, np.ndarray], folder: Path) -> Path:
@@ -39,6 +48,24 @@ def write_selection_inputs(arrays: Mapping[str, np.ndarray], folder: Path) -> Pa
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(folder / SELECTION_FILE, buf.getvalue(), force=True)
     return folder / SELECTION_FILE
+
+
+def model_fingerprint(arrays: Mapping[str, np.ndarray], model: str) -> str:
+    """``sha256:`` and 16 hex digits of a SHA-256 over ``model``'s predictions and the latents
+    in a cell's selection inputs; empty when ``arrays`` holds no predictions of ``model``.
+
+    Two cells that trained the same network on the same data give byte-identical arrays, so
+    they share the fingerprint; any difference in weights shows in the predictions.
+    """
+    keys = sorted(k for k in arrays if k.endswith(f"/pred/{model}") or k.endswith("/latents"))
+    if not any(k.endswith(f"/pred/{model}") for k in keys):
+        return ""
+    digest = hashlib.sha256()
+    for key in keys:
+        value = np.ascontiguousarray(arrays[key])
+        digest.update(f"{key}:{value.dtype.str}:{value.shape}".encode())
+        digest.update(value.tobytes())
+    return "sha256:" + digest.hexdigest()[:16]
 
 
 def _truth(folder: Path, model: str) -> float:
@@ -56,8 +83,9 @@ def selection_table(
 ) -> pd.DataFrame:
     """:data:`SELECTION_COLUMNS`: every finished cell's label-free scores of ``model``
     (:func:`dadyn.selection.model_scores`, the domain classifier's folds seeded by the cell's
-    seed) and its true target RMSE vx; a cell without the model's predictions, or with too few
-    windows to weigh, gets NaN scores."""
+    seed), its true target RMSE vx and its :data:`MODEL_ID`; a cell without the model's
+    predictions, or with too few windows to weigh, gets NaN scores (and, without predictions,
+    an empty id)."""
     reporter = reporter or NullReporter()
     reporter.start("selection", len(cells))
     rows = []
@@ -70,7 +98,15 @@ def selection_table(
         except (KeyError, ValueError):
             scores = dict.fromkeys((*SCORES, *DIAGNOSTICS), float("nan"))
         keys = {k: getattr(cell, k) for k in KEYS_OF_CELL}
-        rows.append({"cell": cell.key, **keys, **scores, TRUTH: _truth(folder, model)})
+        rows.append(
+            {
+                "cell": cell.key,
+                **keys,
+                **scores,
+                TRUTH: _truth(folder, model),
+                MODEL_ID: model_fingerprint(arrays, model),
+            }
+        )
         reporter.advance("selection", {})
     reporter.end("selection")
     return pd.DataFrame(rows, columns=SELECTION_COLUMNS)
@@ -78,12 +114,17 @@ def selection_table(
 
 def selection_ranks(table: pd.DataFrame) -> pd.DataFrame:
     """Each score's Spearman ρ against :data:`TRUTH` and its pick (:data:`RANK_COLUMNS`),
-    over every cell and over each combination's seed means (column ``over``)."""
+    over every cell, over every distinct model (the first cell of each non-empty
+    :data:`MODEL_ID`; a cell without one counts on its own) and over each combination's seed
+    means (column ``over``, the keys of :data:`RANKED_OVER`)."""
     by_cell = rank_scores(table, SCORES, TRUTH, "cell")
+    ids = table[MODEL_ID].fillna("").astype(str)
+    by_model = rank_scores(table[(ids == "") | ~ids.duplicated()], SCORES, TRUTH, "cell")
     keys = [k for k in KEYS_OF_CELL if k != "seed"]
     means = table.groupby(keys, sort=False)[[*SCORES, TRUTH]].mean().reset_index()
     means["combination"] = ["/".join(map(str, r)) for r in means[keys].to_numpy()]
     by_combo = rank_scores(means, SCORES, TRUTH, "combination")
     by_cell.insert(0, "over", "cells")
+    by_model.insert(0, "over", "models")
     by_combo.insert(0, "over", "combinations")
-    return pd.concat([by_cell, by_combo], ignore_index=True)[["over", *RANK_COLUMNS]]
+    return pd.concat([by_cell, by_model, by_combo], ignore_index=True)[["over", *RANK_COLUMNS]]

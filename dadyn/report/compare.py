@@ -405,8 +405,8 @@ def _g(value: Any) -> str:
 
 def selection_markdown(selection: pd.DataFrame, ranks: pd.DataFrame) -> str:
     """``selection.md``: each label-free score's Spearman ρ against the true target RMSE vx
-    (over cells and over combinations' seed means), the cell it picks next to the truly best,
-    and every cell's scores."""
+    (over cells, distinct models and combinations' seed means), the cell it picks next to the
+    truly best, and every cell's scores."""
     from dadyn.compare.selection import RANKED_OVER, SELECTION_MODEL, TRUTH
     from dadyn.selection import SCORES
 

@@ -67,6 +67,9 @@ def test_selection_files(compared) -> None:
         assert cells.loc[score, "picked"] == selection.loc[selection[score].idxmin(), "cell"]
     assert cells["best"].nunique() == 1
     assert cells["best"].iloc[0] == selection.loc[selection[TRUTH].idxmin(), "cell"]
+    assert selection["model_id"].nunique() == len(KEYS)
+    models = ranks[ranks["over"] == "models"].set_index("score")
+    assert models["spearman_rho"].to_dict() == cells["spearman_rho"].to_dict()
     md = (out / "selection.md").read_text()
     assert md.startswith("# Label-free model selection") and "| iwv_latents | cells | 4 |" in md
     assert "label-free selection of the zero-shot model" in stdout
