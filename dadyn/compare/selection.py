@@ -37,7 +37,8 @@ RANKED_OVER = {
     "cells": "every cell (seed by seed)",
     "models": "every distinct model (cells with the same model_id, such as an aligner that "
     "λ_align = 0 switches off, count once)",
-    "combinations": "seed means per combination",
+    "combinations": "seed means per combination (one that holds, seed by seed, the same models "
+    "as an earlier one counts once)",
 }
 
 
@@ -114,17 +115,32 @@ def selection_table(
 
 def selection_ranks(table: pd.DataFrame) -> pd.DataFrame:
     """Each score's Spearman ρ against :data:`TRUTH` and its pick (:data:`RANK_COLUMNS`),
-    over every cell, over every distinct model (the first cell of each non-empty
-    :data:`MODEL_ID`; a cell without one counts on its own) and over each combination's seed
-    means (column ``over``, the keys of :data:`RANKED_OVER`)."""
+    over every cell, over every distinct model and over each distinct combination's seed
+    means (column ``over``, the keys of :data:`RANKED_OVER`).
+
+    A model is a non-empty :data:`MODEL_ID`, ranked at its first cell (a cell without an id
+    counts on its own). A combination whose cells hold, seed by seed, the same models as an
+    earlier combination's is the same configuration trained again, and counts once.
+    """
     by_cell = rank_scores(table, SCORES, TRUTH, "cell")
     ids = table[MODEL_ID].fillna("").astype(str)
     by_model = rank_scores(table[(ids == "") | ~ids.duplicated()], SCORES, TRUTH, "cell")
     keys = [k for k in KEYS_OF_CELL if k != "seed"]
-    means = table.groupby(keys, sort=False)[[*SCORES, TRUTH]].mean().reset_index()
+    groups = table.assign(**{MODEL_ID: ids}).groupby(keys, sort=False)
+    means = groups[[*SCORES, TRUTH]].mean().reset_index()
+    same = pd.Series([_models_by_seed(group) for _, group in groups])
+    means = means[(same.isna() | ~same.duplicated()).to_numpy()]
     means["combination"] = ["/".join(map(str, r)) for r in means[keys].to_numpy()]
     by_combo = rank_scores(means, SCORES, TRUTH, "combination")
     by_cell.insert(0, "over", "cells")
     by_model.insert(0, "over", "models")
     by_combo.insert(0, "over", "combinations")
     return pd.concat([by_cell, by_model, by_combo], ignore_index=True)[["over", *RANK_COLUMNS]]
+
+
+def _models_by_seed(group: pd.DataFrame) -> str | None:
+    """A combination's models, seed by seed; None when a cell has no model id."""
+    if (group[MODEL_ID] == "").any():
+        return None
+    pairs = sorted(zip(group["seed"], group[MODEL_ID], strict=True))
+    return ";".join(f"{seed}:{model}" for seed, model in pairs)

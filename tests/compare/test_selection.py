@@ -64,6 +64,33 @@ def test_the_models_view_counts_each_model_once() -> None:
         assert ranks.loc[("cells", name), "n"] == len(ids)
 
 
+def test_a_combination_trained_again_counts_once() -> None:
+    ids = {
+        "a": ["sha256:a0", "sha256:a1", "sha256:a2"],
+        "b": ["sha256:a0", "sha256:a1", "sha256:a2"],
+        "c": ["sha256:c0", "sha256:c1", "sha256:c2"],
+        "d": ["sha256:a0", "sha256:d1", "sha256:d2"],
+        "e": ["sha256:a0", "", "sha256:a2"],
+        "f": ["", "", ""],
+    }
+    rows = [
+        {"cell": f"{v}-{seed}", "aligner": "mmd", "encoder": "cnn", "variant": v, "seed": seed,
+         MODEL_ID: model}
+        for v, models in ids.items() for seed, model in enumerate(models)
+    ]  # fmt: skip
+    table = pd.DataFrame(rows)
+    rng = np.random.default_rng(5)
+    for name in (*SCORES, TRUTH):
+        table[name] = rng.normal(size=len(table))
+    ranks = selection_ranks(table).set_index(["over", "score"])
+    means = table.groupby("variant")[[*SCORES, TRUTH]].mean().loc[["a", "c", "d", "e", "f"]]
+    for name in SCORES:
+        row = ranks.loc[("combinations", name)]
+        assert row["n"] == 5
+        assert row["spearman_rho"] == pytest.approx(stats.spearmanr(means[name], means[TRUTH])[0])
+        assert row["picked"] == f"mmd/cnn/{means[name].idxmin()}"
+
+
 @pytest.mark.slow
 def test_an_aligner_switched_off_is_the_same_model_as_none(data_dirs, tmp_path: Path) -> None:
     out = tmp_path / "sweep"
@@ -80,4 +107,5 @@ def test_an_aligner_switched_off_is_the_same_model_as_none(data_dirs, tmp_path: 
     ranks = pd.read_csv(out / "selection_rho.csv")
     assert set(ranks[ranks["over"] == "cells"]["n"]) == {4}
     assert set(ranks[ranks["over"] == "models"]["n"]) == {2}
+    assert set(ranks[ranks["over"] == "combinations"]["n"]) == {2}
     assert "| source_val | models | 2 |" in (out / "selection.md").read_text()
