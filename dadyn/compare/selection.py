@@ -129,7 +129,7 @@ def selection_ranks(table: pd.DataFrame) -> pd.DataFrame:
     groups = table.assign(**{MODEL_ID: ids}).groupby(keys, sort=False)
     means = groups[[*SCORES, TRUTH]].mean().reset_index()
     same = pd.Series([_models_by_seed(group) for _, group in groups])
-    means = means[(same.isna() | ~same.duplicated()).to_numpy()]
+    means = means[(same.isna() | ~same.duplicated()).to_numpy()].copy()
     means["combination"] = ["/".join(map(str, r)) for r in means[keys].to_numpy()]
     by_combo = rank_scores(means, SCORES, TRUTH, "combination")
     by_cell.insert(0, "over", "cells")
