@@ -1,4 +1,4 @@
-"""Entry-point registries: robots, encoders, aligners, probes, scalers and executors.
+"""Entry-point registries: robots, encoders, aligners, probes, scalers, executors and row sets.
 
 Names are listed from package metadata without importing anything; a plugin is imported when it
 is asked for. Built-in plugins are found exactly as a third party's are: through the entry points
@@ -31,6 +31,7 @@ GROUPS: dict[str, tuple[str, str]] = {
     "probes": ("dadyn.probes", "dadyn.models.probe:Probe"),
     "scalers": ("dadyn.scalers", "dadyn.data.scaler:Scaler"),
     "executors": ("dadyn.executors", "dadyn.execution.executor:Executor"),
+    "rows": ("dadyn.rows", "dadyn.experiment.row_set:RowSet"),
 }
 """Registry name → (entry-point group, interface every plugin of the group derives from)."""
 
@@ -306,6 +307,7 @@ aligners = Registry("aligners")
 probes = Registry("probes")
 scalers = Registry("scalers")
 executors = Registry("executors")
+rows = Registry("rows")
 
 REGISTRIES: dict[str, Registry] = {
     "robots": robots,
@@ -314,6 +316,7 @@ REGISTRIES: dict[str, Registry] = {
     "probes": probes,
     "scalers": scalers,
     "executors": executors,
+    "rows": rows,
 }
 
 

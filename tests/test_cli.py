@@ -38,7 +38,7 @@ def test_plugins_list_unknown_group() -> None:
     assert res.exit_code == 1
     assert res.stderr.strip() == (
         "error: unknown plugin group 'robts'; groups: robots, encoders, aligners, probes, scalers, "
-        "executors. "
+        "executors, rows. "
         "Did you mean 'robots'?"
     )
 

@@ -12,7 +12,7 @@ from rich.table import Table
 from dadyn.atomic import output_lock
 from dadyn.cli.console import console
 from dadyn.cli.errors import CliError
-from dadyn.cli.run import CacheOpt, EpochsOpt, QuietOpt, SourceOpt, TargetOpt
+from dadyn.cli.run import CacheOpt, EpochsOpt, QuietOpt, ScoreAgainstOpt, SourceOpt, TargetOpt
 
 if TYPE_CHECKING:
     from dadyn.compare import CompareResult
@@ -185,11 +185,15 @@ def _axes(
     )
 
 
-def _rmse_table(result: CompareResult) -> Table:
+def _rmse_table(result: CompareResult, yardstick: str) -> Table:
     from dadyn.compare import ZERO_SHOT
+    from dadyn.evaluate import metric_name
 
     rows = result.table[result.table["model"] == ZERO_SHOT]
-    table = Table(title=f"{ZERO_SHOT} (zero-shot on the target): RMSE, mean ± std over seeds")
+    table = Table(
+        title=f"{ZERO_SHOT} (zero-shot on the target): RMSE against the {yardstick}, mean ± "
+        "std over seeds"
+    )
     for col in ("aligner", "encoder", "variant", "RMSE vx", "RMSE vy", "RMSE wz"):
         table.add_column(col, justify="right" if col.startswith("RMSE") else "left")
     for _, r in rows.iterrows():
@@ -197,8 +201,12 @@ def _rmse_table(result: CompareResult) -> Table:
             r["aligner"],
             r["encoder"],
             r["variant"],
-            *(_cell(r[f"rmse_{c}_mean"], r[f"rmse_{c}_std"]) for c in ("vx", "vy", "wz")),
-        )
+            *(
+                _cell(r[f"{metric_name('rmse', c, yardstick)}_mean"],
+                      r[f"{metric_name('rmse', c, yardstick)}_std"])
+                for c in ("vx", "vy", "wz")
+            ),
+        )  # fmt: skip
     return table
 
 
@@ -220,18 +228,20 @@ def _divergence_table(result: CompareResult) -> Table:
     return div
 
 
-def _paired_table(result: CompareResult) -> Table:
+def _paired_table(result: CompareResult, yardstick: str) -> Table:
     """The zero-shot row's paired RMSE differences from the reference."""
     from rich.text import Text
 
     from dadyn.compare import ZERO_SHOT
     from dadyn.compare.analyse import CONFIDENCE_PCT
+    from dadyn.evaluate import metric_name
     from dadyn.report.compare import paired_text
 
     rows = result.paired[result.paired["model"] == ZERO_SHOT]
     reference = str(rows["reference"].iloc[0])
     table = Table(
-        title=f"{ZERO_SHOT}: paired RMSE difference from {reference} over seeds × test "
+        title=f"{ZERO_SHOT}: paired RMSE difference from {reference} (against the {yardstick}) "
+        "over seeds × test "
         f"recordings, mean [{CONFIDENCE_PCT} CI], Wilcoxon p (bold: significant)"
     )
     for col in ("aligner", "encoder", "variant", "pairs", "RMSE vx", "RMSE vy", "RMSE wz"):
@@ -240,7 +250,7 @@ def _paired_table(result: CompareResult) -> Table:
         )
     for (a, e, v), g in rows.groupby(["aligner", "encoder", "variant"], sort=False):
         by_metric = {r["metric"]: r for r in g.to_dict("records")}
-        cells = [by_metric[f"rmse_{c}"] for c in ("vx", "vy", "wz")]
+        cells = [by_metric[metric_name("rmse", c, yardstick)] for c in ("vx", "vy", "wz")]
         table.add_row(
             a,
             e,
@@ -251,12 +261,13 @@ def _paired_table(result: CompareResult) -> Table:
     return table
 
 
-def _selection_table(result: CompareResult) -> Table:
+def _selection_table(result: CompareResult, yardstick: str) -> Table:
     """Each label-free score's Spearman ρ against the true zero-shot RMSE vx, and its pick."""
     ranks = result.selection_ranks
     table = Table(
         title="label-free selection of the zero-shot model: Spearman ρ against the target "
-        "RMSE vx (over cells / distinct models / combinations), the cell each score picks"
+        f"RMSE vx on the {yardstick} (over cells / distinct models / combinations), the cell "
+        "each score picks"
     )
     columns = ("score", "ρ cells", "ρ models", "ρ combinations", "picks", "its RMSE vx")
     for col in (*columns, "best RMSE vx"):
@@ -277,17 +288,18 @@ def _selection_table(result: CompareResult) -> Table:
     return table
 
 
-def _print_result(result: CompareResult, folder: Path) -> None:
+def _print_result(result: CompareResult, folder: Path, yardstick: str) -> None:
     from dadyn.compare import ZERO_SHOT, best_line
     from dadyn.compare.execute import TRACEBACK_FILE
 
-    console.print(_rmse_table(result))
+    if not result.table.empty:
+        console.print(_rmse_table(result, yardstick))
     if (result.paired["model"] == ZERO_SHOT).any():
-        console.print(_paired_table(result))
+        console.print(_paired_table(result, yardstick))
     if not result.divergence.empty:
         console.print(_divergence_table(result))
     if not result.selection.empty:
-        console.print(_selection_table(result))
+        console.print(_selection_table(result, yardstick))
     console.print(best_line(result.best), soft_wrap=True)
     console.print(
         f"cells: {result.count('ran')} run, {result.count('rerun')} rerun (config changed or "
@@ -338,6 +350,7 @@ def compare(
     ] = None,
     executor: ExecutorOpt = "local",
     ray_address: RayAddressOpt = None,
+    score_against: ScoreAgainstOpt = "labels",
     cache_dir: CacheOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
@@ -350,9 +363,11 @@ def compare(
     from dadyn.cli.progress import RichReporter
     from dadyn.compare import CompareGrid, plan, run_compare
     from dadyn.config_file import experiment_config_data
+    from dadyn.evaluate import check_yardstick
 
     axes = _axes(preset, aligners, encoders, ablations, list(grid or []))
     n_seeds = _seeds(seeds)
+    check_yardstick(score_against)
     if max_cells < 1:
         raise CliError(f"--max-cells must be at least 1, got {max_cells}")
     options = run_options(executor, ray_address, workers)
@@ -374,7 +389,8 @@ def compare(
     first = cells[0].config
     folder = out or Path("runs") / f"compare-{first.source.name}-to-{first.target.name}"
     with output_lock(folder), RichReporter(console, quiet=quiet) as reporter:
-        result = run_compare(cells, folder, reporter=reporter, reference=grid.reference, **options)
-    _print_result(result, folder)
+        result = run_compare(cells, folder, reporter=reporter, reference=grid.reference,
+                             score_against=score_against, **options)  # fmt: skip
+    _print_result(result, folder, score_against)
     if result.errors:
         raise typer.Exit(1)

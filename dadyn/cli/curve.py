@@ -16,6 +16,7 @@ from dadyn.cli.run import (
     EpochsOpt,
     QuietOpt,
     ScalerOpt,
+    ScoreAgainstOpt,
     SourceOpt,
     TargetOpt,
 )
@@ -38,7 +39,9 @@ def curve(
         str, typer.Option(help="Comma-separated labelled target minutes.")
     ] = "0,0.5,1,2,5,10,20",
     seeds: Annotated[int, typer.Option(help="Seeds per budget (0, 1, …).")] = 3,
-    rows: Annotated[str, typer.Option(help="Rows: paper, few-shot or all.")] = "all",
+    rows: Annotated[
+        str, typer.Option(help="Row sets: paper, few-shot, baselines, all, or a comma list.")
+    ] = "all",
     epochs: EpochsOpt = None,
     scaler: ScalerOpt = None,
     out: Annotated[
@@ -52,6 +55,7 @@ def curve(
     workers: Annotated[int, typer.Option(help="Cells run at once, one torch thread each.")] = 1,
     executor: ExecutorOpt = "local",
     ray_address: RayAddressOpt = None,
+    score_against: ScoreAgainstOpt = "labels",
     cache_dir: CacheOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
@@ -62,8 +66,10 @@ def curve(
     """
     from dadyn.cli.progress import RichReporter
     from dadyn.config_file import experiment_config
+    from dadyn.evaluate import check_yardstick
     from dadyn.experiment.curve import plan_curve, run_curve, write_curve
 
+    check_yardstick(score_against)
     if seeds < 1:
         raise CliError(f"--seeds must be at least 1, got {seeds}")
     options = run_options(executor, ray_address, workers)
@@ -79,7 +85,7 @@ def curve(
     folder = out or Path("runs") / f"curve-{base.source.name}-to-{base.target.name}"
     with RichReporter(console, quiet=quiet) as reporter:
         table, ran = run_curve(cells, folder, reporter=reporter, **options)
-    files, _ = write_curve(table, folder, seeds)
+    files, _ = write_curve(table, folder, seeds, score_against)
     console.print((folder / "curve.md").read_text(), soft_wrap=True)
     console.print(
         f"cells: {ran} run, {len(cells) - ran} skipped (finished); "

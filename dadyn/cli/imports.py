@@ -40,6 +40,11 @@ class TableChoice(StrEnum):
     csv = "csv"
 
 
+class LabelChoice(StrEnum):
+    poses = "poses"
+    fused = "fused"
+
+
 def _title(report: ImportReport) -> str:
     return (
         f"{report.recording_id}: {report.rows_in} rows in, {report.rows_out} rows out at "
@@ -116,6 +121,7 @@ def _run(
     split: SplitChoice | None,
     force: bool,
     table_format: TableChoice,
+    labels: LabelChoice | None = None,
 ) -> None:
     from dadyn.importers import import_log
 
@@ -130,6 +136,7 @@ def _run(
             split=split.value if split else None,  # type: ignore[arg-type]
             force=force,
             table_format=table_format.value,  # type: ignore[arg-type]
+            labels=labels.value if labels else None,  # type: ignore[arg-type]
         )
     report = result.report
     print_report(report, console)
@@ -159,6 +166,14 @@ IdOpt = Annotated[
 SplitOpt = Annotated[SplitChoice | None, typer.Option("--split", help="Split hint.")]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite an existing recording.")]
 FormatOpt = Annotated[TableChoice, typer.Option("--format", help="Recording table format.")]
+LabelsOpt = Annotated[
+    LabelChoice | None,
+    typer.Option(
+        "--labels",
+        help="How labels are derived from the poses when the mapping maps none: poses (camera "
+        "only) or fused (with the gyro and accelerometer); default: the mapping's [labels] mode.",
+    ),
+]
 
 
 def _add_command(name: str, fmt: InputFormat) -> None:
@@ -173,8 +188,9 @@ def _add_command(name: str, fmt: InputFormat) -> None:
         split: SplitOpt = None,
         force: ForceOpt = False,
         table_format: FormatOpt = TableChoice.parquet,
+        labels: LabelsOpt = None,
     ) -> None:
-        _run(name, source, mapping, out, robot, recording_id, split, force, table_format)
+        _run(name, source, mapping, out, robot, recording_id, split, force, table_format, labels)
 
     command.__doc__ = fmt.help
     import_app.command(name)(command)

@@ -6,6 +6,7 @@ import difflib
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from dadyn.cli.console import console
@@ -70,7 +71,7 @@ def plugins_show(
     for field_name, field in cls.Config.model_fields.items():
         default = "(required)" if field.is_required() else repr(field.get_default())
         ann = getattr(field.annotation, "__name__", str(field.annotation))
-        table.add_row(field_name, ann, default, field.description or "")
+        table.add_row(field_name, escape(ann), escape(default), escape(field.description or ""))
     console.print(table)
 
 

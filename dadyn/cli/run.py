@@ -33,6 +33,14 @@ ScalerOpt = Annotated[
     str | None, typer.Option(help="Scaler plugin (default zscore; similarity: dimensionless).")
 ]
 EpochsOpt = Annotated[int | None, typer.Option(help="Training epochs (default 50).")]
+ScoreAgainstOpt = Annotated[
+    str,
+    typer.Option(
+        help="What the printed table, paired statistics, sensitivity, selection ρ and curve "
+        "rank by: labels (the paper's), clean (labels of a perfect camera: clean_* columns) "
+        "or truth (true_* columns). Every yardstick the test recordings have is saved."
+    ),
+]
 ResumeOpt = Annotated[
     bool,
     typer.Option(
@@ -111,11 +119,19 @@ def _check_windows(cfg: ExperimentConfig, data: TransferDataset) -> None:
             )
 
 
-def _train(cfg: ExperimentConfig, run_dir: Path, reporter: RichReporter, resume: bool) -> Results:
+def _train(
+    cfg: ExperimentConfig,
+    run_dir: Path,
+    reporter: RichReporter,
+    resume: bool,
+    score_against: str = "labels",
+) -> Results:
     """Run the experiment with per-epoch checkpoints in the run folder: those of the same
     config continued with ``resume`` (another config is refused before the data are loaded),
-    else any there removed first."""
+    else any there removed first. A yardstick the target's test recordings lack is refused
+    before anything trains."""
     from dadyn.checkpoint import CHECKPOINT_DIR, check_resumable
+    from dadyn.evaluate import require_yardstick
     from dadyn.experiment import load_dataset, run_experiment
 
     checkpoints = run_dir / CHECKPOINT_DIR
@@ -123,6 +139,10 @@ def _train(cfg: ExperimentConfig, run_dir: Path, reporter: RichReporter, resume:
         check_resumable(checkpoints, cfg.model_dump(mode="json"))
     data = load_dataset(cfg)
     _check_windows(cfg, data)
+    test = data.target.splits["test"]
+    require_yardstick(
+        ["labels", *test.references], score_against, what=f"{data.target.robot}'s test recordings"
+    )
     if not resume:
         _start_over(checkpoints)
     return run_experiment(cfg, data=data, reporter=reporter, checkpoint_dir=checkpoints)
@@ -155,6 +175,26 @@ def _interrupted(reporter: RichReporter, run_dir: Path, writing: bool) -> Interr
     return Interrupted(f"interrupted {where}; nothing written")
 
 
+def _print_results(results: Results, run_dir: Path, title: str, score_against: str) -> None:
+    """The table against ``score_against`` (refused, in one line, when the run's test
+    recordings lack it), and which other yardsticks ``results.csv`` holds."""
+    from dadyn.evaluate import require_yardstick, yardsticks_of
+    from dadyn.report.tables import rich_table
+
+    scored = yardsticks_of(results.table)
+    yardstick = require_yardstick(scored, score_against, what=f"the results in {run_dir}")
+    console.print(
+        rich_table(results.table, title=f"{title}, target test recordings", yardstick=yardstick)
+    )
+    others = [y for y in scored if y != yardstick]
+    if others:
+        console.print(
+            f"also scored against: {', '.join(others)} (every yardstick in {run_dir}/results.csv;"
+            " --score-against picks the printed one)",
+            soft_wrap=True,
+        )
+
+
 def run(
     source: SourceOpt = None,
     target: TargetOpt = None,
@@ -177,8 +217,13 @@ def run(
         typer.Option(help="Labelled minutes of its validation recordings (default all)."),
     ] = None,
     rows: Annotated[
-        str | None, typer.Option(help="Rows of the table: paper (default), few-shot or all.")
+        str | None,
+        typer.Option(
+            help="Rows of the table: a row set (paper, the default; few-shot; baselines; all) "
+            "or several joined by commas (paper,baselines)."
+        ),
     ] = None,
+    score_against: ScoreAgainstOpt = "labels",
     out: Annotated[Path | None, typer.Option(help="Run folder (default runs/<names>).")] = None,
     config: ConfigOpt = None,
     override: Annotated[
@@ -194,9 +239,10 @@ def run(
     import time
 
     from dadyn.config_file import experiment_config
+    from dadyn.evaluate import check_yardstick
     from dadyn.report.run_folder import write_run
-    from dadyn.report.tables import rich_table
 
+    check_yardstick(score_against)
     flags = {
         "source.name": source,
         "target.name": target,
@@ -218,16 +264,13 @@ def run(
     writing = False
     try:
         with output_lock(run_dir), reporter:
-            results = _train(cfg, run_dir, reporter, resume)
+            results = _train(cfg, run_dir, reporter, resume, score_against)
             wall = time.perf_counter() - started
             writing = True
             write_run(results, run_dir, force=force, wall_time=wall)
     except KeyboardInterrupt:
         raise _interrupted(reporter, run_dir, writing) from None
-    console.print(
-        rich_table(
-            results.table,
-            title=f"{src_label} → {tgt_label} ({cfg.aligner.name}), target test recordings",
-        )
+    _print_results(
+        results, run_dir, f"{src_label} → {tgt_label} ({cfg.aligner.name})", score_against
     )
     console.print(f"results in {run_dir}/ ({wall:.0f} s)", soft_wrap=True)

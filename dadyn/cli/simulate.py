@@ -1,8 +1,10 @@
-"""``dadyn simulate ROBOT [-o key=value] --out DIR``: a simulated robot's dataset as canonical
-recordings; ``-o scale=0.5`` simulates a scaled copy of a built-in robot."""
+"""``dadyn simulate ROBOT [-o key=value] [--labels poses|fused] --out DIR``: a simulated robot's
+dataset as canonical recordings; ``-o scale=0.5`` simulates a scaled copy of a built-in robot,
+``--labels fused`` (or ``-o labels=fused``) labels it with the IMU-fused pipeline."""
 
 from __future__ import annotations
 
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -24,9 +26,20 @@ _FLAG_FOR_PARAM = {
 flags replace."""
 
 
-def _robot_params(override: list[str]) -> dict[str, object]:
-    """The ``-o`` overrides as the robot's parameters; those that only say where its recordings
-    come from are refused with the flag to use instead."""
+class LabelChoice(StrEnum):
+    poses = "poses"
+    fused = "fused"
+
+
+LABELS_HELP = (
+    "Label pipeline: poses (camera only, the paper's; the default) or fused (heading and yaw "
+    "rate from the gyro, fast velocity from the accelerometer)."
+)
+
+
+def _robot_params(override: list[str], labels: LabelChoice | None = None) -> dict[str, object]:
+    """The ``-o`` overrides as the robot's parameters, with ``--labels`` as ``labels``; those
+    that only say where its recordings come from are refused with the flag to use instead."""
     from dadyn.config_file import apply_overrides
 
     params = apply_overrides({}, override)
@@ -36,6 +49,11 @@ def _robot_params(override: list[str]) -> dict[str, object]:
                 f"-o {key}: dadyn simulate does not take the robot's {key}; "
                 f"use {_FLAG_FOR_PARAM[key]}"
             )
+    if labels is not None:
+        given = params.get("labels", labels.value)
+        if given != labels.value:
+            raise CliError(f"--labels {labels.value} and -o labels={given} disagree; give one")
+        params["labels"] = labels.value
     return params
 
 
@@ -49,6 +67,7 @@ def simulate(
     override: Annotated[
         list[str] | None, typer.Option("-o", "--override", help=ROBOT_OVERRIDE_HELP)
     ] = None,
+    labels: Annotated[LabelChoice | None, typer.Option("--labels", help=LABELS_HELP)] = None,
 ) -> None:
     """Simulate a robot's dataset: training, validation and three test recordings."""
     import time
@@ -59,7 +78,7 @@ def simulate(
 
     if minutes <= 0:
         raise CliError(f"--minutes must be positive, got {minutes:g}")
-    plugin = simulated_robot(robot, _robot_params(list(override or [])))
+    plugin = simulated_robot(robot, _robot_params(list(override or []), labels))
     name = plugin.descriptor().name
     started = time.perf_counter()
     with output_lock(out):
@@ -71,6 +90,7 @@ def simulate(
             out_dir=out,
             force=force,
             workers=workers,
+            settings=plugin.sim_settings(),
         )
     table = Table(title=f"{name}: {len(paths)} recordings in {out}")
     for col in ("recording", "split", "rows", "minutes"):

@@ -27,8 +27,8 @@ import pandas as pd
 from scipy import stats
 
 from dadyn.compare.plan import FULL, Cell, cell_dir, is_ablation
-from dadyn.evaluate import METRIC_COLUMNS
-from dadyn.experiment import MODELS, ZERO_SHOT
+from dadyn.evaluate import METRIC_COLUMNS, metric_name, present_metric_columns
+from dadyn.experiment import ZERO_SHOT
 from dadyn.progress import NullReporter, Reporter
 from dadyn.registry import registry
 
@@ -101,17 +101,17 @@ def recording_scores(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
 
 
 def summary_table(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
-    """Mean and sample std (ddof = 1; NaN for one seed) over seeds of every metric, per
-    aligner × encoder × variant × model, in grid and Table I order."""
+    """Mean and sample std (ddof = 1; NaN for one seed) over seeds of every metric (against
+    every yardstick the cells scored), per aligner × encoder × variant × model, in grid order
+    and the cells' own row order (every row a cell has, in the order its run gave them)."""
     long = cell_results(out, cells)
-    columns = [*KEYS, "model", "n_seeds"] + [
-        f"{m}_{s}" for m in METRIC_COLUMNS for s in ("mean", "std")
-    ]
+    metrics = present_metric_columns(long)
+    columns = [*KEYS, "model", "n_seeds"] + [f"{m}_{s}" for m in metrics for s in ("mean", "std")]
     if long.empty:
         return pd.DataFrame(columns=columns)
-    long["model"] = pd.Categorical(long["model"], categories=list(MODELS))
+    long["model"] = pd.Categorical(long["model"], categories=list(dict.fromkeys(long["model"])))
     groups = long.groupby([*KEYS, "model"], sort=False, observed=True)
-    stats = groups[METRIC_COLUMNS].agg(["mean", "std"])
+    stats = groups[metrics].agg(["mean", "std"])
     stats.columns = [f"{m}_{s}" for m, s in stats.columns]
     stats["n_seeds"] = groups.size()
     table = stats.reset_index()
@@ -226,7 +226,8 @@ def paired_table(
     """:func:`paired_differences` of the finished ``cells``' scores per test recording."""
     if reference is None:
         return pd.DataFrame(columns=PAIRED_COLUMNS)
-    return paired_differences(recording_scores(out, cells), reference, seed=seed)
+    scores = recording_scores(out, cells)
+    return paired_differences(scores, reference, metrics=present_metric_columns(scores), seed=seed)
 
 
 def _nullable(value: Any) -> float | None:
@@ -234,45 +235,55 @@ def _nullable(value: Any) -> float | None:
     return None if math.isnan(value) else value
 
 
-def _criterion_stats(paired: pd.DataFrame | None) -> pd.DataFrame:
-    """The paired rows of the criterion: full combinations, zero-shot row, RMSE vx."""
+def _criterion_stats(paired: pd.DataFrame | None, yardstick: str = "labels") -> pd.DataFrame:
+    """The paired rows of the criterion: full combinations, zero-shot row, RMSE vx against
+    ``yardstick``."""
     if paired is None or paired.empty:
         return pd.DataFrame(columns=PAIRED_COLUMNS)
     mask = (
         (paired["model"] == ZERO_SHOT)
         & ~paired["variant"].map(is_ablation).astype(bool)
-        & (paired["metric"] == CRITERION_METRIC)
+        & (paired["metric"] == metric_name("rmse", "vx", yardstick))
     )
     return paired[mask]
 
 
 def best_combination(
-    table: pd.DataFrame, paired: pd.DataFrame | None = None, reference: str | None = None
+    table: pd.DataFrame,
+    paired: pd.DataFrame | None = None,
+    reference: str | None = None,
+    yardstick: str = "labels",
 ) -> dict[str, Any] | None:
     """The non-ablated combination (full, or at a grid point) with the lowest mean zero-shot
     RMSE vx (:data:`CRITERION`) among those significantly below the reference's at the same
     encoder and grid point (``significant``: True); when none is, the lowest of all
     (``significant``: False; None without a reference). The first in grid order on a tie;
-    None when no such cell finished. ``paired`` is :func:`paired_differences`."""
+    None when no such cell finished. ``paired`` is :func:`paired_differences`; RMSE vx is
+    scored against ``yardstick`` (its figures under the ``rmse_vx_*`` keys, the yardstick
+    under ``score_against``)."""
+    mean_col, std_col = (f"{metric_name('rmse', 'vx', yardstick)}_{s}" for s in ("mean", "std"))
+    if mean_col not in table.columns:
+        return None
     rows = table[(table["model"] == ZERO_SHOT) & ~table["variant"].map(is_ablation).astype(bool)]
     if rows.empty:
         return None
-    crit = _criterion_stats(paired).set_index(KEYS)
+    crit = _criterion_stats(paired, yardstick).set_index(KEYS)
     better = crit[crit["significant"].astype(bool) & (crit["mean_diff"] < 0)].index
     combos = list(map(tuple, rows[KEYS].to_numpy()))
     pick = rows[[combo in better for combo in combos]]
     significant: bool | None = None if reference is None else not pick.empty
     ranked = rows if pick.empty else pick
-    row = ranked.loc[ranked["rmse_vx_mean"].idxmin()]
-    std = float(row["rmse_vx_std"])
+    row = ranked.loc[ranked[mean_col].idxmin()]
+    std = float(row[std_col])
     key = (str(row["aligner"]), str(row["encoder"]), str(row["variant"]))
     stat = crit.loc[key] if key in crit.index else None
     return {
         "aligner": key[0],
         "encoder": key[1],
         "variant": key[2],
-        "rmse_vx_mean": float(row["rmse_vx_mean"]),
+        "rmse_vx_mean": float(row[mean_col]),
         "rmse_vx_std": None if math.isnan(std) else std,
+        "score_against": yardstick,
         "n_seeds": int(row["n_seeds"]),
         "criterion": CRITERION,
         "reference": reference,
@@ -299,13 +310,15 @@ def best_line(best: dict[str, Any] | None) -> str:
     reference = best.get("reference")
     if reference is not None and not best.get("significant"):
         return (
-            f"best on the zero-shot row ({ZERO_SHOT}, RMSE vx, ablations excluded): no "
+            f"best on the zero-shot row ({ZERO_SHOT}, RMSE vx against the "
+            f"{best.get('score_against', 'labels')}, ablations excluded): no "
             f"significant difference from {reference}; no combination's paired RMSE vx is "
             f"significantly lower (Wilcoxon p < {ALPHA} and {CONFIDENCE_PCT} CI below 0)"
         )
     spread = "" if best["rmse_vx_std"] is None else f" ± {best['rmse_vx_std']:.4f}"
+    against = best.get("score_against", "labels")
     line = (
-        f"best on the zero-shot row ({ZERO_SHOT}, lowest mean RMSE vx over "
+        f"best on the zero-shot row ({ZERO_SHOT}, lowest mean RMSE vx against the {against} over "
         f"{best['n_seeds']} seed(s), ablations excluded): aligner {best['aligner']}, "
         f"encoder {best['encoder']}{_at(best)}, RMSE vx {best['rmse_vx_mean']:.4f}{spread} m/s"
     )

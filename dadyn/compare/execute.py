@@ -37,6 +37,7 @@ from dadyn.compare.selection import (
 )
 from dadyn.compare.sensitivity import sensitivity_table
 from dadyn.data.dataset import TransferDataset
+from dadyn.evaluate import check_yardstick, require_yardstick, yardsticks_of
 from dadyn.execution import DEFAULT_EXECUTOR, Executor, Tally, create_executor
 from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
 from dadyn.progress import NullReporter, Reporter
@@ -212,6 +213,7 @@ def run_compare(
     reference: str | None = None,
     executor: str = DEFAULT_EXECUTOR,
     executor_params: Mapping[str, Any] | None = None,
+    score_against: str = "labels",
 ) -> CompareResult:
     """Run the unfinished cells, then write the table, plot and divergences.
 
@@ -233,6 +235,10 @@ def run_compare(
     executor, executor_params
         The ``executors`` plugin that runs the cells (``local``, ``ray``) and its parameters
         (``ray``: ``address``); refused before any cell runs when it cannot be used.
+    score_against
+        The yardstick (:data:`~dadyn.evaluate.YARDSTICKS`) that the markdown, the best
+        combination, the paired table's markdown, the sensitivity tables and the selection
+        scores' ρ rank by; the CSVs hold every yardstick the cells scored.
 
     Returns
     -------
@@ -242,6 +248,7 @@ def run_compare(
         files written and the paired differences.
     """
     _check_cells(cells, workers)
+    check_yardstick(score_against)
     ref = reference_aligner(reference, [c.aligner for c in cells])
     runner = create_executor(executor, executor_params, workers=workers)
     reporter = reporter or NullReporter()
@@ -274,7 +281,7 @@ def run_compare(
             reporter.start("cells", len(todo))
             _run_cells(todo, out, runner, datasets, done)
             reporter.end("cells")
-    return _analyse(out, list(cells), status, errors, ref, reporter)
+    return _analyse(out, list(cells), status, errors, ref, reporter, score_against)
 
 
 def _analyse(
@@ -284,18 +291,24 @@ def _analyse(
     errors: dict[str, str],
     ref: str | None,
     reporter: Reporter,
+    yardstick: str = "labels",
 ) -> CompareResult:
-    """Analyse the finished cells and write every output of the comparison."""
+    """Analyse the finished cells and write every output of the comparison, ranked against
+    ``yardstick``."""
     finished = [c for c in cells if status[c.key] != "failed" and is_finished(out, c)]
     table = summary_table(out, finished)
+    if finished:
+        require_yardstick(yardsticks_of(table, "_mean"), yardstick, what="the comparison's cells")
     paired = paired_table(out, finished, ref)
-    best = best_combination(table, paired, ref)
+    best = best_combination(table, paired, ref, yardstick)
     divergence = divergence_table(out, finished, reporter=reporter)
-    sensitivity = sensitivity_table(out, finished)
+    sensitivity = sensitivity_table(out, finished, yardstick)
     selection = selection_table(out, finished, reporter=reporter)
-    ranks = selection_ranks(selection)
-    files = report.write_outputs(out, cells, status, table, best, divergence, paired, sensitivity)
-    files += report.write_selection(out, selection, ranks)
+    ranks = selection_ranks(selection, yardstick)
+    files = report.write_outputs(
+        out, cells, status, table, best, divergence, paired, sensitivity, yardstick
+    )
+    files += report.write_selection(out, selection, ranks, yardstick)
     return CompareResult(
         out, cells, status, errors, table, divergence, best, files, paired,
         sensitivity, selection, ranks,

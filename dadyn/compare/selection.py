@@ -19,6 +19,8 @@ import pandas as pd
 
 from dadyn.atomic import atomic_write_bytes
 from dadyn.compare.plan import KEYS_OF_CELL, Cell, cell_dir
+from dadyn.errors import DadynError
+from dadyn.evaluate import YARDSTICKS, metric_name
 from dadyn.experiment import ZERO_SHOT
 from dadyn.progress import NullReporter, Reporter
 from dadyn.selection import DIAGNOSTICS, RANK_COLUMNS, SCORES, model_scores, rank_scores
@@ -28,11 +30,21 @@ SELECTION_FILE = "selection_inputs.npz"
 SELECTION_MODEL = ZERO_SHOT
 """The model the scores rank: the row that sees no target label."""
 TRUTH = "target_rmse_vx"
-"""The true error the scores are ranked against: the model's target test RMSE vx."""
+"""The true error the scores are ranked against: the model's target test RMSE vx against the
+labels; :func:`truth_column` names it against another yardstick (``target_rmse_true_vx``)."""
 MODEL_ID = "model_id"
 """A fingerprint of the cell's zero-shot model (:func:`model_fingerprint`): cells that share
 it hold the same model."""
-SELECTION_COLUMNS = ["cell", *KEYS_OF_CELL, *SCORES, *DIAGNOSTICS, TRUTH, MODEL_ID]
+TRUTH_COLUMNS = [f"target_{metric_name('rmse', 'vx', y)}" for y in YARDSTICKS]
+"""The zero-shot model's target test RMSE vx against each yardstick."""
+SELECTION_COLUMNS = ["cell", *KEYS_OF_CELL, *SCORES, *DIAGNOSTICS, *TRUTH_COLUMNS, MODEL_ID]
+
+
+def truth_column(yardstick: str = "labels") -> str:
+    """The selection table's column of the error against ``yardstick`` that scores rank by."""
+    return f"target_{metric_name('rmse', 'vx', yardstick)}"
+
+
 RANKED_OVER = {
     "cells": "every cell (seed by seed)",
     "models": "every distinct model (cells with the same model_id, such as an aligner that "
@@ -69,10 +81,16 @@ def model_fingerprint(arrays: Mapping[str, np.ndarray], model: str) -> str:
     return "sha256:" + digest.hexdigest()[:16]
 
 
-def _truth(folder: Path, model: str) -> float:
+def _truth(folder: Path, model: str) -> dict[str, float]:
+    """``model``'s RMSE vx against each yardstick (NaN for one the cell did not score)."""
     table = pd.read_csv(folder / "results.csv")
     row = table[table["model"] == model]
-    return float(row["rmse_vx"].iloc[0]) if len(row) else float("nan")
+    return {
+        truth_column(y): float(row[col].iloc[0])
+        if len(row) and (col := metric_name("rmse", "vx", y)) in table.columns
+        else float("nan")
+        for y in YARDSTICKS
+    }
 
 
 def selection_table(
@@ -104,7 +122,7 @@ def selection_table(
                 "cell": cell.key,
                 **keys,
                 **scores,
-                TRUTH: _truth(folder, model),
+                **_truth(folder, model),
                 MODEL_ID: model_fingerprint(arrays, model),
             }
         )
@@ -113,8 +131,9 @@ def selection_table(
     return pd.DataFrame(rows, columns=SELECTION_COLUMNS)
 
 
-def selection_ranks(table: pd.DataFrame) -> pd.DataFrame:
-    """Each score's Spearman ρ against :data:`TRUTH` and its pick (:data:`RANK_COLUMNS`),
+def selection_ranks(table: pd.DataFrame, yardstick: str = "labels") -> pd.DataFrame:
+    """Each score's Spearman ρ against the zero-shot RMSE vx on ``yardstick``
+    (:func:`truth_column`) and its pick (:data:`RANK_COLUMNS`),
     over every cell, over every distinct model and over each distinct combination's seed
     means (column ``over``, the keys of :data:`RANKED_OVER`).
 
@@ -122,16 +141,22 @@ def selection_ranks(table: pd.DataFrame) -> pd.DataFrame:
     counts on its own). A combination whose cells hold, seed by seed, the same models as an
     earlier combination's is the same configuration trained again, and counts once.
     """
-    by_cell = rank_scores(table, SCORES, TRUTH, "cell")
+    truth = truth_column(yardstick)
+    if table[truth].isna().all() and not table.empty:
+        raise DadynError(
+            f"no cell scored its zero-shot model against the {yardstick}: the target's test "
+            "recordings lack those columns; rank against the labels"
+        )
+    by_cell = rank_scores(table, SCORES, truth, "cell")
     ids = table[MODEL_ID].fillna("").astype(str)
-    by_model = rank_scores(table[(ids == "") | ~ids.duplicated()], SCORES, TRUTH, "cell")
+    by_model = rank_scores(table[(ids == "") | ~ids.duplicated()], SCORES, truth, "cell")
     keys = [k for k in KEYS_OF_CELL if k != "seed"]
     groups = table.assign(**{MODEL_ID: ids}).groupby(keys, sort=False)
-    means = groups[[*SCORES, TRUTH]].mean().reset_index()
+    means = groups[[*SCORES, truth]].mean().reset_index()
     same = pd.Series([_models_by_seed(group) for _, group in groups])
     means = means[(same.isna() | ~same.duplicated()).to_numpy()].copy()
     means["combination"] = ["/".join(map(str, r)) for r in means[keys].to_numpy()]
-    by_combo = rank_scores(means, SCORES, TRUTH, "combination")
+    by_combo = rank_scores(means, SCORES, truth, "combination")
     by_cell.insert(0, "over", "cells")
     by_model.insert(0, "over", "models")
     by_combo.insert(0, "over", "combinations")

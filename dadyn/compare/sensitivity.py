@@ -15,9 +15,10 @@ from scipy import stats
 
 from dadyn.compare.analyse import cell_results
 from dadyn.compare.plan import FULL, Cell, variant_name
-from dadyn.experiment import MODELS
+from dadyn.evaluate import COMPONENTS, metric_name
 
 SENSITIVITY_METRICS = ("rmse_vx", "rmse_vy", "rmse_wz")
+"""The metrics against the labels; :func:`sensitivity_metrics` gives another yardstick's."""
 SENSITIVITY_COLUMNS = [
     "key",
     "value",
@@ -59,7 +60,14 @@ def t_interval(values: np.ndarray) -> tuple[float, float, float, float]:
     return mean, std, mean - half, mean + half
 
 
-def _key_rows(long: pd.DataFrame, key: str, points: dict[str, dict[str, str]]) -> list[dict]:
+def sensitivity_metrics(yardstick: str = "labels") -> tuple[str, ...]:
+    """The RMSE columns of each component against ``yardstick``."""
+    return tuple(metric_name("rmse", c, yardstick) for c in COMPONENTS)
+
+
+def _key_rows(
+    long: pd.DataFrame, key: str, points: dict[str, dict[str, str]], metrics: Sequence[str]
+) -> list[dict]:
     long = long.assign(
         value=[points[v][key] for v in long["variant"]],
         others=[variant_name(None, [(k, t) for k, t in points[v].items() if k != key])
@@ -69,7 +77,7 @@ def _key_rows(long: pd.DataFrame, key: str, points: dict[str, dict[str, str]]) -
     rows = []
     groups = ["aligner", "encoder", "others", "model", "value"]
     for (a, e, others, model, value), g in long.groupby(groups, sort=False):
-        for metric in SENSITIVITY_METRICS:
+        for metric in metrics:
             mean, std, low, high = t_interval(g[metric].to_numpy())
             rows.append(
                 {"key": key, "value": value, "aligner": a, "encoder": e, "others": others,
@@ -79,19 +87,21 @@ def _key_rows(long: pd.DataFrame, key: str, points: dict[str, dict[str, str]]) -
     return rows
 
 
-def sensitivity_table(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
+def sensitivity_table(out: Path, cells: Sequence[Cell], yardstick: str = "labels") -> pd.DataFrame:
     """:data:`SENSITIVITY_COLUMNS` for every :func:`swept_keys` key over the finished
-    non-ablated ``cells``, in grid, value and Table I model order."""
+    non-ablated ``cells``, RMSE against ``yardstick``, in grid, value and the runs' own row
+    order."""
     full = [c for c in cells if not c.ablated]
     keys = swept_keys(full)
     if not keys:
         return pd.DataFrame(columns=SENSITIVITY_COLUMNS)
     long = cell_results(out, full)
     points = {c.variant: dict(c.point) for c in full}
-    order = {m: i for i, m in enumerate(MODELS)}
+    order = {m: i for i, m in enumerate(dict.fromkeys(long["model"]))}
+    metrics = sensitivity_metrics(yardstick)
     rows = []
     for key in keys:
-        part = pd.DataFrame(_key_rows(long, key, points), columns=SENSITIVITY_COLUMNS)
+        part = pd.DataFrame(_key_rows(long, key, points, metrics), columns=SENSITIVITY_COLUMNS)
         values = list(dict.fromkeys(t for c in full for k, t in c.point if k == key))
         part["_v"] = part["value"].map({v: i for i, v in enumerate(values)})
         part["_m"] = part["model"].map(lambda m: order.get(m, len(order)))

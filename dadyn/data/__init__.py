@@ -1,4 +1,5 @@
-"""Canonical recordings: schema, validation, reading and writing, labels from poses.
+"""Canonical recordings: schema, validation, reading and writing, labels from poses (and fused
+with the IMU).
 
 The names below are imported on first use, so that importing one submodule (e.g.
 ``dadyn.data.recording``) does not pull in scipy or pyarrow.
@@ -10,6 +11,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from dadyn.data.fused_labels import fused_labels, labels_from_table
     from dadyn.data.io import read_recording, read_recording_folder, read_sidecar, write_recording
     from dadyn.data.labels import labels_from_pose_table, labels_from_poses
     from dadyn.data.recording import Recording, RecordingMeta
@@ -27,6 +29,8 @@ if TYPE_CHECKING:
     from dadyn.errors import Issue
 
 _EXPORTS: dict[str, str] = {
+    "fused_labels": "dadyn.data.fused_labels",
+    "labels_from_table": "dadyn.data.fused_labels",
     "read_recording": "dadyn.data.io",
     "read_recording_folder": "dadyn.data.io",
     "read_sidecar": "dadyn.data.io",
@@ -62,8 +66,10 @@ __all__ = [
     "column_unit",
     "count_fins",
     "fin_columns",
+    "fused_labels",
     "labels_from_pose_table",
     "labels_from_poses",
+    "labels_from_table",
     "read_recording",
     "read_recording_folder",
     "read_sidecar",

@@ -16,7 +16,7 @@ import pandas as pd
 from dadyn.data.features import action_slice, feature_names, features, labels
 from dadyn.data.recording import Recording, Split
 from dadyn.data.scaler import Scaler, ScalerInput, Scaling
-from dadyn.data.schema import DIAGNOSTIC_COLUMNS, POSE_COLUMNS, count_fins
+from dadyn.data.schema import POSE_COLUMNS, REFERENCE_COLUMNS, TRUTH_COLUMNS, count_fins
 from dadyn.data.windows import WindowConfig, WindowSet, make_window_set
 from dadyn.robot import RobotDescriptor
 
@@ -65,8 +65,18 @@ def _track_columns(recording: Recording) -> pd.DataFrame | None:
     need = ["time", "yaw", *POSE_COLUMNS]
     if not all(c in cols for c in need):
         return None
-    truth = list(DIAGNOSTIC_COLUMNS) if all(c in cols for c in DIAGNOSTIC_COLUMNS) else []
+    truth = list(TRUTH_COLUMNS) if all(c in cols for c in TRUTH_COLUMNS) else []
     return recording.table[need + truth].reset_index(drop=True).copy()
+
+
+def _references(recordings: list[Recording]) -> dict[str, list[np.ndarray]]:
+    """Each yardstick that at least one of ``recordings`` carries (any of its columns: a DVL
+    gives vx and vy, not wz) → its values per recording, NaN where a recording lacks it."""
+    out: dict[str, list[np.ndarray]] = {}
+    for name, columns in REFERENCE_COLUMNS.items():
+        if any(set(columns) & set(r.table.columns) for r in recordings):
+            out[name] = [labels(r.table, columns) for r in recordings]
+    return out
 
 
 def _by_split(recordings: list[Recording], robot: str) -> dict[str, list[Recording]]:
@@ -168,6 +178,7 @@ def build_dataset(
                 domain=d,
                 config=window,
                 times=[r.table["time"].to_numpy(np.float64) for r in groups[d][s]],
+                references=_references(groups[d][s]),
             )
             for s in SPLITS
         }

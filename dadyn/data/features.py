@@ -57,10 +57,11 @@ def features(table: pd.DataFrame) -> np.ndarray:
     return np.stack(cols, axis=1)
 
 
-def labels(table: pd.DataFrame) -> np.ndarray:
-    """The (N × 3) float32 labels ``vx, vy, wz``; NaN where unknown or absent."""
-    out = np.full((len(table), len(LABEL_COLUMNS)), np.nan, dtype=np.float32)
-    for j, c in enumerate(LABEL_COLUMNS):
+def labels(table: pd.DataFrame, columns: tuple[str, ...] = LABEL_COLUMNS) -> np.ndarray:
+    """The (N × 3) float32 labels ``vx, vy, wz`` (or another yardstick's ``columns``); NaN
+    where unknown or absent."""
+    out = np.full((len(table), len(columns)), np.nan, dtype=np.float32)
+    for j, c in enumerate(columns):
         if c in table.columns:
             out[:, j] = table[c].to_numpy(np.float32)
     return out

@@ -36,6 +36,7 @@ shorter gaps are bridged, and so are single dropped outliers.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -48,8 +49,12 @@ from dadyn.data.schema import LABEL_COLUMNS, POSE_COLUMNS
 __all__ = [
     "MIN_POSITION_SCALE",
     "MIN_YAW_SCALE",
+    "CameraTrack",
+    "TrackSegment",
+    "camera_track",
     "labels_from_pose_table",
     "labels_from_poses",
+    "track_segments",
 ]
 
 MIN_POSITION_SCALE = 1e-4
@@ -276,10 +281,101 @@ def labels_from_poses(
         for a in (time, pose_x, pose_y, pose_yaw)
     )
     _check_inputs((t, x, y, yaw), median_window, smoothing_window, max_gap, outlier_threshold)
+    track = camera_track(
+        t,
+        x,
+        y,
+        yaw,
+        median_window=median_window,
+        smoothing_window=smoothing_window,
+        max_gap=max_gap,
+        outlier_threshold=outlier_threshold,
+    )
+    out = np.full((t.size, 3), np.nan)
+    for seg in track_segments(t, track, max_gap):
+        dyaw = savgol_filter(seg.yaw, track.window, _POLYORDER, deriv=1, delta=track.step)
+        psi = savgol_filter(seg.yaw, track.window, _POLYORDER)
+        cos, sin = np.cos(psi), np.sin(psi)
+        seg.write(t, (cos * seg.dx + sin * seg.dy, -sin * seg.dx + cos * seg.dy, dyaw), out)
+    return pd.DataFrame(out, columns=list(LABEL_COLUMNS), index=index)
+
+
+@dataclass(frozen=True)
+class CameraTrack:
+    """The inlier camera frames of a recording (steps 1 and 2 of :func:`labels_from_poses`).
+
+    Attributes
+    ----------
+    rows
+        Sample rows of the inlier frames.
+    time, x, y
+        Their times [s] and world positions [m].
+    yaw
+        Their yaw [rad], unwrapped against the reference track.
+    step
+        The recording's time step Δ [s] (the median step).
+    window
+        The Savitzky–Golay window W [samples] (odd, at least 3).
+    """
+
+    rows: np.ndarray
+    time: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    step: float
+    window: int
+
+
+@dataclass(frozen=True)
+class TrackSegment:
+    """One gap-free run of inlier frames on a uniform grid, differentiated (step 3)."""
+
+    grid: np.ndarray
+    """Uniform times [s] from the segment's first to its last frame, step Δ."""
+    dx: np.ndarray
+    dy: np.ndarray
+    """World-frame velocity [m/s] on ``grid`` (Savitzky–Golay derivative)."""
+    yaw: np.ndarray
+    """Unwrapped camera yaw [rad] interpolated onto ``grid``."""
+    half: int
+    """W // 2: samples at either end of ``grid`` without a full window."""
+    step: float
+    """Δ [s]."""
+
+    def write(
+        self, t: np.ndarray, columns: Sequence[np.ndarray], out: np.ndarray, first: int = 0
+    ) -> None:
+        """Write ``columns`` (each on ``grid``) into ``out[:, first:]`` at the rows of ``t``
+        that the NaN rule defines (the grid less ``half`` samples at either end)."""
+        inner = slice(self.half, self.grid.size - self.half)
+        tolerance = 1e-6 * self.step
+        rows = (t >= self.grid[inner][0] - tolerance) & (t <= self.grid[inner][-1] + tolerance)
+        for j, values in enumerate(columns):
+            out[rows, first + j] = np.interp(t[rows], self.grid[inner], values[inner])
+
+
+def camera_track(
+    t: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    yaw: np.ndarray,
+    *,
+    median_window: int,
+    smoothing_window: float,
+    max_gap: float,
+    outlier_threshold: float,
+) -> CameraTrack:
+    """Steps 1 and 2 of :func:`labels_from_poses` on checked float arrays: the inlier frames.
+
+    Raises
+    ------
+    ValueError
+        No camera frame at all.
+    """
     frames = np.flatnonzero(np.isfinite(x) & np.isfinite(y) & np.isfinite(yaw))
     if frames.size == 0:
         raise ValueError("no camera frames: pose_x, pose_y and pose_yaw are never all finite")
-
     step = float(np.median(np.diff(t)))
     window = max(3, round(smoothing_window / step) | 1)
     ft, fx, fy, fyaw = t[frames], x[frames], y[frames], yaw[frames]
@@ -288,49 +384,35 @@ def labels_from_poses(
         for seg in _segments(ft, max_gap)
         if seg.size >= median_window and _grid(ft[seg][0], ft[seg][-1], step).size >= window
     ]
-    out = np.full((t.size, 3), np.nan)
-    if segments:
-        reference = _median_reference(ft, fx, fy, fyaw, segments, median_window, step, window)
-        for _ in range(_REFINEMENTS):
-            reference = _refine_reference(
-                ft, fx, fy, fyaw, reference, segments, median_window, step, window
-            )
-        inlier, unwrapped = _inliers(fx, fy, fyaw, reference, outlier_threshold)
-        frames_in = (ft[inlier], fx[inlier], fy[inlier], unwrapped[inlier])
-        _differentiate(t, frames_in, max_gap, step, window, out)
-    return pd.DataFrame(out, columns=list(LABEL_COLUMNS), index=index)
+    if not segments:
+        empty = np.empty(0)
+        return CameraTrack(frames[:0], empty, empty, empty, empty, step, window)
+    reference = _median_reference(ft, fx, fy, fyaw, segments, median_window, step, window)
+    for _ in range(_REFINEMENTS):
+        reference = _refine_reference(
+            ft, fx, fy, fyaw, reference, segments, median_window, step, window
+        )
+    inlier, unwrapped = _inliers(fx, fy, fyaw, reference, outlier_threshold)
+    return CameraTrack(
+        frames[inlier], ft[inlier], fx[inlier], fy[inlier], unwrapped[inlier], step, window
+    )
 
 
-def _differentiate(
-    t: np.ndarray,
-    frames: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
-    max_gap: float,
-    step: float,
-    window: int,
-    out: np.ndarray,
-) -> None:
-    """Step 3 of :func:`labels_from_poses`: write ``vx, vy, wz`` of the inlier ``frames``
-    (time, x, y, unwrapped yaw) into ``out`` on the rows of ``t`` that the NaN rule defines."""
-    it, ix, iy, iyaw = frames
-    half = window // 2
-    tolerance = 1e-6 * step
-    for seg in _segments(it, max_gap):
-        times = it[seg]
+def track_segments(t: np.ndarray, track: CameraTrack, max_gap: float) -> Iterator[TrackSegment]:
+    """Step 3 of :func:`labels_from_poses` up to the rotation: per gap-free run of inlier frames
+    (split by the ``max_gap`` rule) that spans at least W samples, the world-frame velocity."""
+    step, window = track.step, track.window
+    for seg in _segments(track.time, max_gap):
+        times = track.time[seg]
         grid = _grid(times[0], times[-1], step)
         if grid.size < window:
             continue
-        gx = np.interp(grid, times, ix[seg])
-        gy = np.interp(grid, times, iy[seg])
-        gyaw = np.interp(grid, times, np.unwrap(iyaw[seg]))
+        gx = np.interp(grid, times, track.x[seg])
+        gy = np.interp(grid, times, track.y[seg])
+        gyaw = np.interp(grid, times, np.unwrap(track.yaw[seg]))
         dx = savgol_filter(gx, window, _POLYORDER, deriv=1, delta=step)
         dy = savgol_filter(gy, window, _POLYORDER, deriv=1, delta=step)
-        dyaw = savgol_filter(gyaw, window, _POLYORDER, deriv=1, delta=step)
-        psi = savgol_filter(gyaw, window, _POLYORDER)
-        cos, sin = np.cos(psi), np.sin(psi)
-        inner = slice(half, grid.size - half)
-        rows = (t >= grid[inner][0] - tolerance) & (t <= grid[inner][-1] + tolerance)
-        for j, values in enumerate((cos * dx + sin * dy, -sin * dx + cos * dy, dyaw)):
-            out[rows, j] = np.interp(t[rows], grid[inner], values[inner])
+        yield TrackSegment(grid, dx, dy, gyaw, window // 2, step)
 
 
 def labels_from_pose_table(

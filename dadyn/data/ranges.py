@@ -14,11 +14,11 @@ before resampling) and by a test of the simulator's own output. Bounds:
   pressure at a lake at ~2000 m) to ``PRESSURE_MIN + ρ g · MAX_DEPTH`` (sea water at 200 m,
   beyond the depth rating of any robot dadyn models); bar, kPa, psi, gauge pressure and depth
   in metres all fall below it.
-- ``gyro_*``, ``wz``, ``true_wz``: ``2π · f_max`` (one revolution per fin stroke at the
-  highest fin frequency); a rate in deg/s is 57× its value in rad/s.
-- ``vx``, ``vy``, ``true_vx``, ``true_vy``: :data:`MAX_BODY_LENGTHS_PER_S` body lengths per
-  second (fast fish sprint at up to ~10 BL/s, fin-paddled robots swim below 1 BL/s); a speed
-  in cm/s is 100× its value in m/s.
+- ``gyro_*``, ``wz``, ``true_wz``, ``clean_wz``: ``2π · f_max`` (one revolution per fin
+  stroke at the highest fin frequency); a rate in deg/s is 57× its value in rad/s.
+- ``vx``, ``vy`` and their diagnostics ``true_vx, true_vy, clean_vx, clean_vy``:
+  :data:`MAX_BODY_LENGTHS_PER_S` body lengths per second (fast fish sprint at up to ~10 BL/s,
+  fin-paddled robots swim below 1 BL/s); a speed in cm/s is 100× its value in m/s.
 - ``acc_*``: ``2π · f_max · v_max``, a speed swinging by its largest value at the highest fin
   frequency (plus ``g`` on a source signal that may still include gravity).
 
@@ -134,7 +134,8 @@ MIN_TURN = 0.05
 MIN_WINDOWS = 10
 """The fewest 1 s windows, turning by :data:`MIN_TURN` or more, that give a ratio."""
 _ANGLE_EPS = 1e-6
-_RATE_COLUMNS = ("gyro_x", "gyro_y", "gyro_z", "wz", "true_wz")
+_RATE_COLUMNS = ("gyro_x", "gyro_y", "gyro_z", "wz", "true_wz", "clean_wz")
+_SPEED_COLUMNS = ("vx", "vy", "true_vx", "true_vy", "clean_vx", "clean_vy")
 
 
 class RangeWarning(UserWarning):
@@ -236,7 +237,7 @@ def _size_bounds(descriptor: RobotDescriptor, gravity: bool) -> dict[str, Bound]
     if gravity:
         acc_why += " plus g"
     out = _rate_bounds(rate, rate_why)
-    for c in ("vx", "vy", "true_vx", "true_vy"):
+    for c in _SPEED_COLUMNS:
         out[c] = Bound(-speed, speed, speed_why, "give speeds in m/s (cm/s × 0.01)", False)
     for c in ("acc_x", "acc_y", "acc_z"):
         fix = "give accelerations in m/s² (g × 9.81), with gravity removed"

@@ -11,8 +11,11 @@ One row per sample, SI units. Column groups:
   with both forms, or with neither, is invalid;
 - labels (optional, NaN where unknown): ``vx, vy, wz``;
 - poses (optional, NaN where no camera frame): ``pose_x, pose_y, pose_yaw``;
-- diagnostics (optional): ``true_vx, true_vy, true_wz``, the simulator's ground truth, kept to
-  measure label quality and never used as labels.
+- diagnostics (optional, NaN where unknown), never used as labels: ``true_vx, true_vy,
+  true_wz``, the true velocity (the simulator's, or a lab's second truth such as a DVL or a
+  motion-capture system), and ``clean_vx, clean_vy, clean_wz``, the labels a perfect camera would
+  give (the label pipeline run on the noise-free camera track). Runs score every row against
+  them where a test recording has them.
 
 Any other column is unknown and makes the table invalid: nothing is silently dropped.
 """
@@ -24,11 +27,14 @@ from collections.abc import Iterable
 from enum import StrEnum
 
 __all__ = [
+    "CLEAN_COLUMNS",
     "DIAGNOSTIC_COLUMNS",
     "FIN_FREQ_COLUMN",
     "LABEL_COLUMNS",
     "POSE_COLUMNS",
+    "REFERENCE_COLUMNS",
     "SENSOR_COLUMNS",
+    "TRUTH_COLUMNS",
     "UNITS",
     "ColumnRole",
     "column_role",
@@ -56,7 +62,11 @@ SENSOR_COLUMNS: tuple[str, ...] = (
 FIN_FREQ_COLUMN = "fin_freq"
 LABEL_COLUMNS: tuple[str, ...] = ("vx", "vy", "wz")
 POSE_COLUMNS: tuple[str, ...] = ("pose_x", "pose_y", "pose_yaw")
-DIAGNOSTIC_COLUMNS: tuple[str, ...] = ("true_vx", "true_vy", "true_wz")
+TRUTH_COLUMNS: tuple[str, ...] = ("true_vx", "true_vy", "true_wz")
+CLEAN_COLUMNS: tuple[str, ...] = ("clean_vx", "clean_vy", "clean_wz")
+DIAGNOSTIC_COLUMNS: tuple[str, ...] = TRUTH_COLUMNS + CLEAN_COLUMNS
+REFERENCE_COLUMNS: dict[str, tuple[str, ...]] = {"clean": CLEAN_COLUMNS, "truth": TRUTH_COLUMNS}
+"""The yardsticks besides the labels, by name, and their (vx, vy, wz) columns."""
 
 UNITS: dict[str, str] = {
     "time": "s",
@@ -80,6 +90,9 @@ UNITS: dict[str, str] = {
     "true_vx": "m/s",
     "true_vy": "m/s",
     "true_wz": "rad/s",
+    "clean_vx": "m/s",
+    "clean_vy": "m/s",
+    "clean_wz": "rad/s",
 }
 """Units of the fixed-name columns; see :func:`column_unit` for the per-fin ones."""
 

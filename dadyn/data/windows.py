@@ -7,8 +7,9 @@ the start index of every window; windows are strided views of it
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -43,6 +44,9 @@ class WindowSet:
         Start index of every window (W,) into ``samples``.
     recording
         Index into ``recording_ids`` of each window (W,).
+    references
+        Yardstick name (``"clean"``, ``"truth"``) → per-sample (N × 3) values of vx, vy, wz
+        that the run scores against besides the labels, NaN where unknown; never trained on.
     """
 
     samples: torch.Tensor
@@ -54,6 +58,7 @@ class WindowSet:
     domain: int
     config: WindowConfig
     times: torch.Tensor | None = None
+    references: dict[str, torch.Tensor] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return int(self.starts.shape[0])
@@ -92,6 +97,10 @@ class WindowSet:
         """Labels at each window's last sample (B × 3): a causal estimate."""
         return self.targets[self.starts[idx] + self.config.length - 1]
 
+    def reference(self, name: str, idx: torch.Tensor | slice = slice(None)) -> torch.Tensor:
+        """A yardstick's values at each window's last sample (B × 3), as :meth:`y`."""
+        return self.references[name][self.starts[idx] + self.config.length - 1]
+
     def t(self, idx: torch.Tensor | slice = slice(None)) -> torch.Tensor:
         """Time stamp [s] of each window's last sample (its label's time)."""
         if self.times is None:
@@ -105,17 +114,7 @@ class WindowSet:
 
     def subset(self, keep: torch.Tensor) -> WindowSet:
         """The windows selected by a boolean mask or an index tensor."""
-        return WindowSet(
-            samples=self.samples,
-            actions=self.actions,
-            targets=self.targets,
-            starts=self.starts[keep],
-            recording=self.recording[keep],
-            recording_ids=self.recording_ids,
-            domain=self.domain,
-            config=self.config,
-            times=self.times,
-        )
+        return dataclasses.replace(self, starts=self.starts[keep], recording=self.recording[keep])
 
     def by_recording(self) -> dict[str, WindowSet]:
         """One set per recording, in recording order."""
@@ -135,11 +134,13 @@ def make_window_set(
     domain: int,
     config: WindowConfig,
     times: list[np.ndarray] | None = None,
+    references: dict[str, list[np.ndarray]] | None = None,
 ) -> WindowSet:
     """Concatenate recordings and index every window that stays inside its own recording.
 
     A window and its next window (``horizon`` later) must both end inside the recording, so no
-    window spans two runs.
+    window spans two runs. ``references`` maps a yardstick's name to one (n × 3) array per
+    recording (NaN where unknown), as ``targets``.
     """
     if not samples:
         raise ValueError("no recordings to cut windows from")
@@ -168,6 +169,10 @@ def make_window_set(
         domain=domain,
         config=config,
         times=None if times is None else torch.from_numpy(np.concatenate(times)),
+        references={
+            name: torch.from_numpy(np.concatenate(arrays).astype(np.float32))
+            for name, arrays in (references or {}).items()
+        },
     )
 
 
@@ -289,15 +294,4 @@ def _keep_spans(
     targets = torch.full_like(ws.targets, float("nan"))
     rows = ws.starts[keep] + length - 1
     targets[rows] = ws.targets[rows]
-    budgeted = WindowSet(
-        samples=ws.samples,
-        actions=ws.actions,
-        targets=targets,
-        starts=ws.starts,
-        recording=ws.recording,
-        recording_ids=ws.recording_ids,
-        domain=ws.domain,
-        config=ws.config,
-        times=ws.times,
-    )
-    return budgeted, segments
+    return dataclasses.replace(ws, targets=targets), segments

@@ -6,6 +6,15 @@ validates every ``params`` against that plugin's ``Config`` (errors located as
 default the paper's five, :data:`PAPER_ROWS`) and scores it on every target test recording.
 """
 
+from dadyn.experiment.baseline_rows import (
+    BASELINE_ROWS,
+    GYRO,
+    MEAN,
+    RIDGE,
+    GyroRow,
+    MeanRow,
+    RidgeRow,
+)
 from dadyn.experiment.budget import apply_label_budget
 from dadyn.experiment.config import (
     PAPER_REGRESSOR,
@@ -22,6 +31,7 @@ from dadyn.experiment.context import (
     TrainedAutoencoder,
     build_autoencoder,
 )
+from dadyn.experiment.row_set import RowSet, resolve_rows
 from dadyn.experiment.rows import (
     AE_JOINT_HEAD,
     AE_SOURCE_HEAD,
@@ -33,7 +43,6 @@ from dadyn.experiment.rows import (
     JOINT_UP_WEIGHTED,
     MODELS,
     PAPER_ROWS,
-    ROW_SETS,
     SOURCE_ONLY,
     TARGET_ONLY,
     ZERO_SHOT,
@@ -57,15 +66,18 @@ __all__ = [
     "AE_TARGET_HEAD",
     "ALIGNER",
     "AUTOENCODER",
+    "BASELINE_ROWS",
     "FEW_SHOT_ROWS",
     "FINE_TUNED",
+    "GYRO",
     "HEAD_FINE_TUNED",
     "JOINT_SUPERVISED",
     "JOINT_UP_WEIGHTED",
+    "MEAN",
     "MODELS",
     "PAPER_REGRESSOR",
     "PAPER_ROWS",
-    "ROW_SETS",
+    "RIDGE",
     "SOURCE_ONLY",
     "TARGET_ONLY",
     "ZERO_SHOT",
@@ -74,9 +86,13 @@ __all__ = [
     "ExperimentConfig",
     "FineTuneRow",
     "FittedRow",
+    "GyroRow",
+    "MeanRow",
     "ProbeRow",
     "Results",
+    "RidgeRow",
     "RowContext",
+    "RowSet",
     "RowSpec",
     "SupervisedRow",
     "TargetLabels",
@@ -86,6 +102,7 @@ __all__ = [
     "label_scales",
     "load_dataset",
     "resolve_config",
+    "resolve_rows",
     "run_experiment",
     "seed_everything",
 ]

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -41,10 +41,6 @@ class TargetLabels(BaseModel):
     )
 
 
-RowSet = Literal["paper", "few-shot", "all"]
-"""The named lists of rows: :data:`~dadyn.experiment.rows.ROW_SETS`."""
-
-
 class ExperimentConfig(BaseModel):
     """Everything that fixes a run (with the seed)."""
 
@@ -69,9 +65,10 @@ class ExperimentConfig(BaseModel):
     train: TrainConfig = TrainConfig()
     hidden: int = Field(default=128, gt=0, description="decoder and dynamics-head width")
     target_labels: TargetLabels = TargetLabels()
-    rows: RowSet = Field(
+    rows: str = Field(
         default="paper",
-        description="the table's rows: 'paper' (Table I), 'few-shot' or 'all' (both)",
+        description="the table's rows: a row set (dadyn.rows plugin: paper, few-shot, "
+        "baselines, all) or several joined by commas, e.g. paper,baselines",
     )
     seed: int = Field(default=0, ge=0)
 
@@ -155,4 +152,7 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
         resolved[key] = Component(name=comp.name, params=cfg.model_dump(mode="json"))
     if errors:
         raise PluginConfigError("invalid experiment config:\n  " + "\n  ".join(errors))
+    from dadyn.experiment.row_set import resolve_rows
+
+    resolve_rows(config.rows)
     return config.model_copy(update=resolved)

@@ -19,6 +19,13 @@ from typing import Any
 import pandas as pd
 
 from dadyn.errors import DadynError
+from dadyn.evaluate import (
+    METRIC_COLUMNS,
+    metric_name,
+    present_metric_columns,
+    require_yardstick,
+    yardsticks_of,
+)
 from dadyn.execution import DEFAULT_EXECUTOR, Tally, create_executor
 from dadyn.experiment.budget import check_budgets
 from dadyn.experiment.config import ExperimentConfig, TargetLabels, resolve_config
@@ -26,7 +33,9 @@ from dadyn.experiment.rows import TARGET_ONLY
 from dadyn.experiment.run import load_dataset, run_experiment
 from dadyn.progress import NullReporter, Reporter
 
-METRICS: tuple[str, ...] = tuple(f"{m}_{c}" for c in ("vx", "vy", "wz") for m in ("rmse", "mae"))
+METRICS: tuple[str, ...] = tuple(METRIC_COLUMNS)
+"""The metrics against the labels; ``curve.csv`` also has every other yardstick's the cells
+scored (:data:`~dadyn.evaluate.ALL_METRIC_COLUMNS`)."""
 CURVE_COLUMNS: tuple[str, ...] = ("model", "minutes", "seed", *METRICS)
 """The columns of ``curve.csv``: one row per model × minutes × seed."""
 
@@ -153,7 +162,8 @@ def run_curve(
     for c in cells:
         table = pd.read_csv(out / "cells" / c.key / "results.csv")
         frames.append(table.assign(minutes=c.minutes, seed=c.seed))
-    return pd.concat(frames, ignore_index=True)[list(CURVE_COLUMNS)], len(todo)
+    curve = pd.concat(frames, ignore_index=True)
+    return curve[["model", "minutes", "seed", *present_metric_columns(curve)]], len(todo)
 
 
 def curve_summary(curve: pd.DataFrame) -> pd.DataFrame:
@@ -161,7 +171,7 @@ def curve_summary(curve: pd.DataFrame) -> pd.DataFrame:
     the budget with the most rows, then any others; budgets ascending)."""
     widest = curve.groupby("minutes")["model"].nunique().idxmax()
     order = list(dict.fromkeys([*curve[curve["minutes"] == widest]["model"], *curve["model"]]))
-    grouped = curve.groupby(["model", "minutes"], sort=False)[list(METRICS)]
+    grouped = curve.groupby(["model", "minutes"], sort=False)[present_metric_columns(curve)]
     stats = grouped.agg(["mean", "std"])
     stats.columns = [f"{m}_{s}" for m, s in stats.columns]
     stats = stats.reset_index()
@@ -172,42 +182,50 @@ def curve_summary(curve: pd.DataFrame) -> pd.DataFrame:
 
 
 def break_even(
-    summary: pd.DataFrame, tolerance: float = BREAK_EVEN_TOLERANCE
+    summary: pd.DataFrame, tolerance: float = BREAK_EVEN_TOLERANCE, yardstick: str = "labels"
 ) -> dict[str, Any] | None:
-    """The fewest minutes at which target-only's mean RMSE vx is within ``tolerance`` of the
-    best other row's at the same budget (None when it never is)."""
+    """The fewest minutes at which target-only's mean RMSE vx (against ``yardstick``) is
+    within ``tolerance`` of the best other row's at the same budget (None when it never is)."""
+    col = f"{metric_name('rmse', 'vx', yardstick)}_mean"
     for m in sorted(summary["minutes"].unique()):
         at = summary[summary["minutes"] == m]
-        own = at[at["model"] == TARGET_ONLY]["rmse_vx_mean"]
-        rest = at[at["model"] != TARGET_ONLY]
+        own = at[at["model"] == TARGET_ONLY][col]
+        rest = at[(at["model"] != TARGET_ONLY) & at[col].notna()]
         if own.empty or rest.empty:
             continue
-        best = rest.loc[rest["rmse_vx_mean"].idxmin()]
-        if float(own.iloc[0]) <= (1 + tolerance) * float(best["rmse_vx_mean"]):
+        best = rest.loc[rest[col].idxmin()]
+        if float(own.iloc[0]) <= (1 + tolerance) * float(best[col]):
             return {
                 "minutes": float(m),
                 "target_only": float(own.iloc[0]),
                 "best_model": str(best["model"]),
-                "best": float(best["rmse_vx_mean"]),
+                "best": float(best[col]),
+                "score_against": yardstick,
             }
     return None
 
 
 def _cell_text(mean: float, std: float) -> str:
+    if math.isnan(mean):
+        return "–"
     return f"{mean:.4f}" if math.isnan(std) else f"{mean:.4f} ± {std:.4f}"
 
 
-def curve_markdown(summary: pd.DataFrame, even: dict[str, Any] | None, seeds: int) -> str:
-    """``curve.md``: RMSE mean ± std over seeds per model × minutes, and the break-even."""
+def curve_markdown(
+    summary: pd.DataFrame, even: dict[str, Any] | None, seeds: int, yardstick: str = "labels"
+) -> str:
+    """``curve.md``: RMSE against ``yardstick``, mean ± std over seeds per model × minutes,
+    and the break-even."""
+    cols = [metric_name("rmse", c, yardstick) for c in ("vx", "vy", "wz")]
     lines = [
-        f"# Label-efficiency curve: RMSE on the target's test recordings, mean ± std over "
-        f"{seeds} seed(s)",
+        f"# Label-efficiency curve: RMSE on the target's test recordings against the "
+        f"{yardstick}, mean ± std over {seeds} seed(s)",
         "",
         "| model | minutes | RMSE vx | RMSE vy | RMSE wz |",
         "|---|---:|---:|---:|---:|",
     ]
     for _, r in summary.iterrows():
-        cells = [_cell_text(r[f"rmse_{c}_mean"], r[f"rmse_{c}_std"]) for c in ("vx", "vy", "wz")]
+        cells = [_cell_text(r[f"{c}_mean"], r[f"{c}_std"]) for c in cols]
         lines.append(f"| {r['model']} | {r['minutes']:g} | " + " | ".join(cells) + " |")
     lines.append("")
     if even is None:
@@ -224,22 +242,26 @@ def curve_markdown(summary: pd.DataFrame, even: dict[str, Any] | None, seeds: in
     return "\n".join(lines) + "\n"
 
 
-def plot_curve(summary: pd.DataFrame, out: Path) -> list[Path]:
-    """``curve.png`` and ``curve.svg``: RMSE vx against labelled minutes (symmetric log x, so
-    that 0 min shows), one line per model, a band for ± std."""
+def plot_curve(summary: pd.DataFrame, out: Path, yardstick: str = "labels") -> list[Path]:
+    """``curve.png`` and ``curve.svg``: RMSE vx against ``yardstick`` over labelled minutes
+    (symmetric log x, so that 0 min shows), one line per model that estimates vx, a band for
+    ± std."""
+    col = metric_name("rmse", "vx", yardstick)
     os.environ.setdefault("MPLBACKEND", "Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for model, g in summary.groupby("model", sort=False):
-        x, y = g["minutes"].to_numpy(), g["rmse_vx_mean"].to_numpy()
-        std = g["rmse_vx_std"].fillna(0).to_numpy()
+        if g[f"{col}_mean"].isna().all():
+            continue
+        x, y = g["minutes"].to_numpy(), g[f"{col}_mean"].to_numpy()
+        std = g[f"{col}_std"].fillna(0).to_numpy()
         (line,) = ax.plot(x, y, marker="o", label=str(model))
         ax.fill_between(x, y - std, y + std, color=line.get_color(), alpha=0.15)
     positive = summary["minutes"][summary["minutes"] > 0]
     ax.set_xscale("symlog", linthresh=float(positive.min()) if len(positive) else 1.0)
     ax.set_xlabel("labelled target minutes")
-    ax.set_ylabel("RMSE vx [m/s]")
+    ax.set_ylabel(f"RMSE vx against the {yardstick} [m/s]")
     ax.legend(fontsize=7)
     fig.tight_layout()
     files = [out / "curve.png", out / "curve.svg"]
@@ -249,12 +271,21 @@ def plot_curve(summary: pd.DataFrame, out: Path) -> list[Path]:
     return files
 
 
-def write_curve(curve: pd.DataFrame, out: Path, seeds: int) -> tuple[list[Path], Any]:
-    """Write ``curve.csv``, ``curve.md`` and the plots into ``out``; the files and the
-    break-even."""
+def write_curve(
+    curve: pd.DataFrame, out: Path, seeds: int, yardstick: str = "labels"
+) -> tuple[list[Path], Any]:
+    """Write ``curve.csv`` (every yardstick), ``curve.md`` and the plots (against
+    ``yardstick``) into ``out``; the files and the break-even.
+
+    Raises
+    ------
+    DadynError
+        The cells were not scored against ``yardstick``.
+    """
+    require_yardstick(yardsticks_of(curve), yardstick, what="the curve's cells")
     out.mkdir(parents=True, exist_ok=True)
     summary = curve_summary(curve)
-    even = break_even(summary)
+    even = break_even(summary, yardstick=yardstick)
     curve.to_csv(out / "curve.csv", index=False)
-    (out / "curve.md").write_text(curve_markdown(summary, even, seeds))
-    return [out / "curve.csv", out / "curve.md", *plot_curve(summary, out)], even
+    (out / "curve.md").write_text(curve_markdown(summary, even, seeds, yardstick))
+    return [out / "curve.csv", out / "curve.md", *plot_curve(summary, out, yardstick)], even

@@ -2,7 +2,8 @@
 
 A row is fitted from the run's shared :class:`~dadyn.experiment.context.RowContext` and gives
 back a :class:`FittedRow`, whose ``predict`` the run scores on every target test recording.
-The paper's Table I is :data:`PAPER_ROWS`; a new row is one more spec in the list passed to
+The paper's Table I is :data:`PAPER_ROWS`; a new row is one more spec in a row set
+(:mod:`dadyn.experiment.row_set`, the ``dadyn.rows`` plugin group) or in the list passed to
 :func:`~dadyn.experiment.run.run_experiment` (``rows=``), and a new way of predicting is one
 more :class:`RowSpec` subclass.
 """
@@ -14,7 +15,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 import torch
@@ -74,15 +75,26 @@ class FittedRow:
 @dataclass(frozen=True)
 class RowSpec(ABC):
     """One row of the table: ``name`` and the robots whose labelled windows it fits on
-    (``trains_on``, in that order)."""
+    (``trains_on``, in that order; empty for a row that learns nothing, such as the gyro).
+
+    ``predicts`` names the components the row estimates (the others it leaves NaN); a row
+    whose ``learns`` is true needs at least one robot in ``trains_on``.
+    """
 
     name: str
     trains_on: tuple[Domain, ...]
+    predicts: ClassVar[tuple[str, ...]] = ("vx", "vy", "wz")
+    learns: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
-        if not self.trains_on or any(d not in DOMAINS for d in self.trains_on):
+        known = all(d in DOMAINS for d in self.trains_on)
+        if (
+            not known
+            or len(set(self.trains_on)) != len(self.trains_on)
+            or (self.learns and not self.trains_on)
+        ):
             raise ValueError(
-                f"row {self.name!r}: trains_on must name 'source' and/or 'target', "
+                f"row {self.name!r}: trains_on must name 'source' and/or 'target' (each once), "
                 f"got {self.trains_on!r}"
             )
 
@@ -290,10 +302,3 @@ FEW_SHOT_ROWS: tuple[RowSpec, ...] = (
     SupervisedRow(JOINT_UP_WEIGHTED, ("source", "target"), seed_offset=2, weights=(1.0, 10.0)),
 )
 """Rows for a few labelled target minutes (``--target-minutes``), beyond the paper's."""
-
-ROW_SETS: dict[str, tuple[RowSpec, ...]] = {
-    "paper": PAPER_ROWS,
-    "few-shot": FEW_SHOT_ROWS,
-    "all": PAPER_ROWS + FEW_SHOT_ROWS,
-}
-"""The row lists a config names (``rows``, ``dadyn run --rows``)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import random
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -15,11 +16,17 @@ import torch
 from dadyn.checkpoint import Checkpointer
 from dadyn.data.dataset import TransferDataset, build_dataset
 from dadyn.data.windows import WindowSet
-from dadyn.evaluate import average_over_recordings, evaluate_recordings
+from dadyn.evaluate import (
+    average_over_recordings,
+    evaluate_recordings,
+    label_noise_floor,
+    scored_recordings,
+)
 from dadyn.experiment.budget import apply_label_budget
 from dadyn.experiment.config import ExperimentConfig, resolve_config
 from dadyn.experiment.context import ALIGNER, AUTOENCODER, Domain, RowContext
-from dadyn.experiment.rows import ROW_SETS, FittedRow, RowSpec
+from dadyn.experiment.row_set import resolve_rows
+from dadyn.experiment.rows import FittedRow, RowSpec
 from dadyn.experiment.selection_inputs import selection_inputs
 from dadyn.progress import NullReporter, Reporter
 from dadyn.registry import registry
@@ -52,8 +59,9 @@ class Results:
     embeddings: dict[str, np.ndarray] = field(default_factory=dict)
     """Test windows of both robots, flattened (``inputs_source``, ``inputs_target``), their
     latents (``latents_source``, ``latents_target``, when the run trained the autoencoder),
-    labels (``labels_*``), and the time stamps and labels of the target predictions
-    (``time/<recording>``, ``labels/<recording>``), for plots made without retraining."""
+    labels (``labels_*``), and the time stamps, labels and (where recorded) true velocity of
+    the target predictions (``time/<recording>``, ``labels/<recording>``, ``true/<recording>``),
+    for plots made without retraining."""
     selection_inputs: dict[str, np.ndarray] = field(default_factory=dict)
     """What label-free model selection reads (:func:`~dadyn.experiment.selection_inputs.
     selection_inputs`): each row's predictions on source validation and target training
@@ -61,6 +69,13 @@ class Results:
     tracks: dict[str, pd.DataFrame] = field(default_factory=dict)
     """Each target test recording with camera poses → its ``time``, IMU ``yaw``, ``pose_*``
     (and the simulator's ``true_*``) per sample, for the report's dead reckoning."""
+    label_noise: dict[str, dict[str, dict[str, float]]] = field(default_factory=dict)
+    """``source``/``target`` → yardstick (``clean``, ``truth``) → the labels' RMSE and MAE
+    against it on that robot's test recordings (:func:`~dadyn.evaluate.label_noise_floor`)."""
+    scored: dict[str, int] = field(default_factory=dict)
+    """Yardstick → how many target test recordings it scored."""
+    row_specs: list[dict[str, Any]] = field(default_factory=list)
+    """Each fitted row's spec: its class and fields (:func:`describe_spec`)."""
 
 
 def _summary(data: TransferDataset) -> dict[str, Any]:
@@ -89,6 +104,8 @@ def _embeddings(
     for rid, ws in data.target.splits["test"].labelled().by_recording().items():
         out[f"time/{rid}"] = ws.t().numpy()
         out[f"labels/{rid}"] = ws.y().numpy()
+        if "truth" in ws.references:
+            out[f"true/{rid}"] = ws.reference("truth").numpy()
     return out
 
 
@@ -144,6 +161,16 @@ def scaling_summary(config: ExperimentConfig, data: TransferDataset) -> dict[str
     }
 
 
+def describe_spec(spec: RowSpec) -> dict[str, Any]:
+    """A row spec as JSON-ready data: its class, the components it estimates, its fields."""
+    cls = type(spec)
+    return {
+        "spec": f"{cls.__module__}:{cls.__qualname__}",
+        "predicts": list(spec.predicts),
+        **{k: list(v) if isinstance(v, tuple) else v for k, v in dataclasses.asdict(spec).items()},
+    }
+
+
 def _check_rows(rows: Sequence[RowSpec]) -> None:
     if not rows:
         raise ValueError("run_experiment needs at least one row spec")
@@ -191,6 +218,34 @@ def _checkpointer(directory: Path, config: ExperimentConfig, data: TransferDatas
     return Checkpointer.open(Path(directory), fingerprint)
 
 
+def _summarise(
+    res: Results,
+    ctx: RowContext,
+    fitted: Sequence[RowSpec],
+    fits: dict[str, FittedRow],
+    budget: dict[str, Any],
+) -> None:
+    """Fill in ``res``'s table, summaries, embeddings, selection inputs, tracks, label-noise
+    floor and row specs, once every row is fitted and scored."""
+    config, data = ctx.config, ctx.data
+    res.table = average_over_recordings(res.per_recording)
+    res.dataset_summary = {
+        **_summary(data),
+        "scaling": scaling_summary(config, data),
+        **budget,
+    }
+    encoder = ctx.trained.model.encoder if ctx.trained is not None else None
+    res.embeddings = _embeddings(encoder, data, max_windows=2000, seed=config.seed)
+    res.selection_inputs = selection_inputs(ctx, fits, ctx.label_scales)
+    res.tracks = dict(data.target.tracks)
+    res.label_noise = {
+        "source": label_noise_floor(data.source.splits["test"]),
+        "target": label_noise_floor(data.target.splits["test"]),
+    }
+    res.scored = scored_recordings(res.per_recording)
+    res.row_specs = [describe_spec(spec) for spec in fitted]
+
+
 def run_experiment(
     config: ExperimentConfig,
     *,
@@ -215,7 +270,7 @@ def run_experiment(
     or other data there are removed first. The caller removes them once the results are
     written (:func:`~dadyn.report.run_folder.write_run` does).
     """
-    rows = ROW_SETS[config.rows] if rows is None else rows
+    rows = resolve_rows(config.rows) if rows is None else rows
     _check_rows(rows)
     config = resolve_config(config)
     seed_everything(config.seed)
@@ -254,15 +309,5 @@ def run_experiment(
         res.weights[AUTOENCODER] = ctx.trained.model.state_dict()
         res.weights[ALIGNER] = ctx.trained.aligner.state_dict()
     res.per_recording = _by_row(pd.concat(scores, ignore_index=True), [r.name for r in fitted])
-    res.table = average_over_recordings(res.per_recording)
-    res.dataset_summary = {
-        **_summary(data),
-        "scaling": scaling_summary(config, data),
-        "label_budget": budget,
-        "skipped_rows": skipped,
-    }
-    encoder = ctx.trained.model.encoder if ctx.trained is not None else None
-    res.embeddings = _embeddings(encoder, data, max_windows=2000, seed=config.seed)
-    res.selection_inputs = selection_inputs(ctx, fits, scales)
-    res.tracks = dict(data.target.tracks)
+    _summarise(res, ctx, fitted, fits, {"label_budget": budget, "skipped_rows": skipped})
     return res

@@ -25,7 +25,6 @@ from dadyn.data.dataset import TransferDataset
 from dadyn.data.scaler import Scaling
 from dadyn.experiment import (
     AUTOENCODER,
-    PAPER_ROWS,
     ExperimentConfig,
     ProbeRow,
     RowContext,
@@ -34,6 +33,7 @@ from dadyn.experiment import (
     build_autoencoder,
     label_scales,
     load_dataset,
+    resolve_rows,
 )
 from dadyn.export.errors import ExportError
 from dadyn.export.graph import (
@@ -84,11 +84,20 @@ def _read_run(run_dir: Path) -> tuple[dict[str, Any], dict[str, dict[str, torch.
     return config, weights
 
 
-def _spec(name: str) -> ProbeRow | SupervisedRow:
-    for spec in PAPER_ROWS:
-        if spec.name == name and isinstance(spec, ProbeRow | SupervisedRow):
+def _spec(name: str, config: ExperimentConfig) -> ProbeRow | SupervisedRow:
+    """The run's own row ``name`` (from the row sets its config names), when export has a
+    graph form for its kind (a probe on the autoencoder, or a supervised network)."""
+    rows = resolve_rows(config.rows)
+    exportable = [r for r in rows if isinstance(r, ProbeRow | SupervisedRow)]
+    for spec in exportable:
+        if spec.name == name:
             return spec
-    known = ", ".join(repr(r.name) for r in PAPER_ROWS)
+    known = ", ".join(repr(r.name) for r in exportable)
+    if any(r.name == name for r in rows):
+        raise ExportError(
+            f"row {name!r} ({type(next(r for r in rows if r.name == name)).__name__}) has no "
+            f"on-board graph form; the run's rows that export can rebuild: {known}"
+        )
     raise ExportError(f"no row {name!r} to export; the rows export can rebuild: {known}")
 
 
@@ -189,8 +198,8 @@ def rebuild_row(run_dir: Path | str, name: str) -> RebuiltRow:
     """
     run_dir = Path(run_dir)
     config_json, weights = _read_run(run_dir)
-    spec = _spec(name)
     config = ExperimentConfig.model_validate(config_json)
+    spec = _spec(name, config)
     data = load_dataset(config)
     _check_scalings(run_dir, data)
     ctx = _context(config, data)

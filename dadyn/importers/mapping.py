@@ -20,6 +20,7 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from dadyn.data.label_mode import LabelMode
 from dadyn.data.recording import Split
 from dadyn.data.schema import (
     FIN_FREQ_COLUMN,
@@ -135,16 +136,31 @@ class AccelerationSpec(_Model):
 
 
 class LabelSpec(_Model):
-    """Labels: mapped, or derived from poses (:func:`dadyn.data.labels.labels_from_poses`)."""
+    """Labels: mapped, or derived from poses (``mode = "poses"``,
+    :func:`dadyn.data.labels.labels_from_poses`) or from poses fused with the IMU
+    (``mode = "fused"``, :func:`dadyn.data.fused_labels.fused_labels`)."""
 
     required: bool = Field(
         default=True, description="a recording whose labels are all NaN is an error"
     )
     from_poses: bool = Field(default=True, description="derive vx, vy, wz when not mapped")
+    mode: LabelMode = Field(
+        default="poses", description="how labels are derived: poses (camera only) or fused"
+    )
     median_window: int = Field(default=7, ge=1)
     smoothing_window: float = Field(default=0.5, gt=0)
     max_gap: float = Field(default=0.25, gt=0)
     outlier_threshold: float = Field(default=5.0, gt=0)
+    bias_window: float = Field(
+        default=30.0, gt=0, description="fused: window of the gyro-bias fit [s]"
+    )
+    accelerometer: bool = Field(
+        default=True, description="fused: the fast part of vx, vy from the accelerometer"
+    )
+
+    def params(self) -> dict[str, object]:
+        """The keyword arguments of :func:`dadyn.data.fused_labels.labels_from_table`."""
+        return self.model_dump(exclude={"required", "from_poses"})
 
 
 class ChecksSpec(_Model):

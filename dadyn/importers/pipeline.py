@@ -17,8 +17,9 @@ import numpy as np
 import pandas as pd
 
 from dadyn.atomic import atomic_write_text, exists_error
+from dadyn.data.fused_labels import FUSED_INPUTS, labels_from_table
 from dadyn.data.io import sidecar_path, write_recording
-from dadyn.data.labels import labels_from_poses
+from dadyn.data.label_mode import LabelMode
 from dadyn.data.ranges import (
     SPIKE_COLUMNS,
     SPIKE_Z,
@@ -281,12 +282,26 @@ def _heading_frame(table: dict[str, np.ndarray], accel: AccelerationSpec) -> Non
     table["acc_x"], table["acc_y"], table["acc_z"] = fx, fy, fz
 
 
+def _label_inputs(
+    columns: dict[str, _Column], time: np.ndarray, fused: bool, accel: AccelerationSpec
+) -> pd.DataFrame:
+    """What :func:`~dadyn.data.fused_labels.labels_from_table` reads: time, poses and, for
+    fused labels, the IMU columns with the accelerations in the canonical heading frame."""
+    table = {"time": time, **{c: columns[c].values for c in POSE_COLUMNS}}
+    if fused:
+        imu = {c: columns[c].values for c in ("roll", "pitch", "acc_x", "acc_y", "acc_z")}
+        _heading_frame(imu, accel)
+        table |= {c: imu[c] if c in imu else columns[c].values for c in FUSED_INPUTS}
+    return pd.DataFrame(table)
+
+
 def _labels(
     by_name: dict[str, Signal],
     columns: dict[str, _Column],
     time: np.ndarray,
     mapping: ImportMapping,
     data: SourceData,
+    accel: AccelerationSpec,
     errors: list[Issue],
     warnings: list[str],
 ) -> None:
@@ -316,6 +331,11 @@ def _labels(
                 warnings.append(f"{where}: the labels are all NaN")
             return
     elif mapped:
+        if spec.mode == "fused":
+            warnings.append(
+                f"{where}: the labels are mapped, so they are kept; [labels] mode = fused (or "
+                "--labels fused) derives labels only when vx, vy and wz are not mapped"
+            )
         return
     if not (have_poses and spec.from_poses):
         message = (
@@ -328,19 +348,12 @@ def _labels(
             warnings.append(message)
         return
     frames = int(np.isfinite(columns["pose_x"].values).sum())
+    fused = spec.mode == "fused"
+    what = "labels fused from poses and IMU" if fused else "labels from poses"
     try:
-        derived = labels_from_poses(
-            time,
-            columns["pose_x"].values,
-            columns["pose_y"].values,
-            columns["pose_yaw"].values,
-            median_window=spec.median_window,
-            smoothing_window=spec.smoothing_window,
-            max_gap=spec.max_gap,
-            outlier_threshold=spec.outlier_threshold,
-        )
+        derived = labels_from_table(_label_inputs(columns, time, fused, accel), **spec.params())
     except ValueError as exc:
-        errors.append(Issue(source, "labels from poses", str(exc)))
+        errors.append(Issue(source, what, str(exc)))
         return
     if derived.isna().all().all():
         message = (
@@ -349,14 +362,15 @@ def _labels(
             f"{spec.max_gap:g} s are not bridged)"
         )
         if spec.required:
-            errors.append(Issue(source, "labels from poses", message))
+            errors.append(Issue(source, what, message))
             return
         warnings.append(message)
+    inputs = ", ".join((*POSE_COLUMNS, *(FUSED_INPUTS if fused else ())))
     for c in LABEL_COLUMNS:
         values = derived[c].to_numpy()
         n_nan = int(np.isnan(values).sum())
         counts = Counts(interpolated=values.size - n_nan, nan=n_nan)
-        columns[c] = _Column(values, counts, None, "derived", "pose_x, pose_y, pose_yaw")
+        columns[c] = _Column(values, counts, None, "derived", inputs)
 
 
 @dataclass(frozen=True)
@@ -512,7 +526,7 @@ def assemble(
         raise SourceError(errors)
     time = grid - grid[0]
     by_name = {s.name: s for s in data.signals}
-    _labels(by_name, columns, time, mapping, data, errors, warnings)
+    _labels(by_name, columns, time, mapping, data, accel, errors, warnings)
     if errors:
         raise SourceError(errors)
 
@@ -753,6 +767,24 @@ def _report(
     )
 
 
+def _format_and_mapping(
+    kind: InputKind, source: Path, mapping_path: Path, labels: LabelMode | None
+) -> tuple[InputFormat, ImportMapping]:
+    """The log's format and its mapping, the mapping's label mode replaced by ``labels``."""
+    fmt = input_format(kind, source)
+    spec = load_mapping(mapping_path, fmt.mapping_kind)
+    if labels is not None:
+        spec = spec.model_copy(update={"labels": spec.labels.model_copy(update={"mode": labels})})
+    return fmt, spec
+
+
+def _label_provenance(spec: ImportMapping, made: Assembled) -> dict[str, str]:
+    """``{"labels": "fused"}`` where fused labels were derived from the log's poses."""
+    if spec.labels.mode == "fused" and any(c.kind == "derived" for c in made.columns):
+        return {"labels": "fused"}
+    return {}
+
+
 def import_log(
     kind: InputKind,
     source: Path | str,
@@ -764,6 +796,7 @@ def import_log(
     split: Split | None = None,
     force: bool = False,
     table_format: Literal["parquet", "csv"] = "parquet",
+    labels: LabelMode | None = None,
 ) -> ImportResult:
     """Import one log as a canonical recording in ``out_dir``.
 
@@ -790,6 +823,10 @@ def import_log(
         Replace an existing recording, sidecar and report.
     table_format
         Format of the recording table.
+    labels
+        How labels are derived from the poses when the mapping maps none: ``poses`` or
+        ``fused`` (default: the mapping's ``[labels] mode``, else ``poses``); fused labels are
+        noted in the sidecar's provenance (``labels``).
 
     Raises
     ------
@@ -802,8 +839,7 @@ def import_log(
         The recording, sidecar or report exists and ``force`` is false.
     """
     source, mapping_path, out_dir = Path(source), Path(mapping), Path(out_dir)
-    fmt = input_format(kind, source)
-    spec = load_mapping(mapping_path, fmt.mapping_kind)
+    fmt, spec = _format_and_mapping(kind, source, mapping_path, labels)
     name, descriptor, where = _robot(robot, spec, out_dir, str(mapping_path))
     if descriptor is not None:
         _check_descriptor(spec, fmt.mapping_kind, descriptor, where, str(mapping_path))
@@ -815,12 +851,14 @@ def import_log(
     if split is None:
         made.warnings.append("no split hint: pass --split train|val|test (dadyn run needs one)")
     sha = sha256_of(source)
+    provenance = _provenance(kind, source, sha, mapping_path, data, made.start)
+    provenance |= _label_provenance(spec, made)
     meta = RecordingMeta(
         robot=name,
         recording_id=rid,
         sample_rate=spec.sample_rate,
         split=split,
-        provenance=_provenance(kind, source, sha, mapping_path, data, made.start),
+        provenance=provenance,
     )
     recording = Recording(meta=meta, table=made.table)
     write_recording(recording, target, force=force)

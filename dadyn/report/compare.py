@@ -27,8 +27,9 @@ from dadyn.compare.analyse import (
     best_line,
 )
 from dadyn.compare.plan import FULL, Cell
-from dadyn.evaluate import COMPONENTS, METRIC_COLUMNS
-from dadyn.report.tables import HEADERS
+from dadyn.compare.sensitivity import sensitivity_metrics
+from dadyn.evaluate import COMPONENTS, metric_columns, metric_name
+from dadyn.report.tables import HEADERS, YARDSTICK_NAMES
 
 if TYPE_CHECKING:
     from dadyn.compare.execute import CellStatus
@@ -83,13 +84,16 @@ PAIRED_MD_METRICS = ("rmse_vx", "rmse_vy", "rmse_wz")
 """The metrics of the markdown's paired table (``paired.csv`` holds every metric)."""
 
 
-def _paired_lines(paired: pd.DataFrame, reference: str | None) -> list[str]:
+def _paired_lines(
+    paired: pd.DataFrame, reference: str | None, yardstick: str = "labels"
+) -> list[str]:
     """The markdown's paired section body: one row per combination × model, one column per
     RMSE component."""
     if reference is None:
         return ["(needs a reference aligner: `none` in the grid, or `--reference NAME`)"]
     if paired.empty:
         return [f"(no combination shares its encoder and variant with {reference}'s cells)"]
+    metrics = sensitivity_metrics(yardstick)
     lines = [
         f"Paired difference from `{reference}` (aligner − {reference}; negative: lower error), "
         f"over seeds × target test recordings: mean [{CONFIDENCE_PCT} bootstrap CI], "
@@ -97,9 +101,9 @@ def _paired_lines(paired: pd.DataFrame, reference: str | None) -> list[str]:
         "MAE: `paired.csv`.",
         "",
         "| aligner | encoder | variant | model | pairs | "
-        + " | ".join(HEADERS[m] for m in PAIRED_MD_METRICS)
+        + " | ".join(HEADERS[m] for m in metrics)
         + " |",
-        "|---|---|---|---|---:|" + "---:|" * len(PAIRED_MD_METRICS),
+        "|---|---|---|---|---:|" + "---:|" * len(metrics),
     ]
     short = []
     for (a, e, v, model), g in paired.groupby([*KEYS, "model"], sort=False):
@@ -107,7 +111,7 @@ def _paired_lines(paired: pd.DataFrame, reference: str | None) -> list[str]:
         n = int(g["n_pairs"].min())
         if n < 2:
             short.append(f"{a}/{e}/{v}/{model}")
-        cells = [_paired_md(by_metric[m]) if m in by_metric else "" for m in PAIRED_MD_METRICS]
+        cells = [_paired_md(by_metric[m]) if m in by_metric else "" for m in metrics]
         lines.append(f"| {a} | {e} | {v} | {model} | {n} | " + " | ".join(cells) + " |")
     if short:
         lines += ["", f"n/a: fewer than 2 pairs, no statistics ({', '.join(short)})."]
@@ -121,29 +125,30 @@ def markdown_report(
     n_seeds: int,
     paired: pd.DataFrame | None = None,
     sensitivity: pd.DataFrame | None = None,
+    yardstick: str = "labels",
 ) -> str:
-    """``compare.md``: the table as mean ± std, the best combination, the paired differences
-    from the reference (``best["reference"]``), the divergences, and each swept key's
-    sensitivity table when the grid sweeps any."""
+    """``compare.md``: the table as mean ± std against ``yardstick``, the best combination,
+    the paired differences from the reference (``best["reference"]``), the divergences, and
+    each swept key's sensitivity table when the grid sweeps any."""
+    metrics = metric_columns(yardstick)
     head = (
-        "| aligner | encoder | variant | model | "
-        + " | ".join(HEADERS[c] for c in METRIC_COLUMNS)
-        + " |"
+        "| aligner | encoder | variant | model | " + " | ".join(HEADERS[c] for c in metrics) + " |"
     )
     lines = [
         "# Aligner × encoder comparison",
         "",
         f"Mean ± sample std (ddof = 1) over {n_seeds} seed(s) of RMSE and MAE on the target's "
-        "test recordings (m/s for vx, vy; rad/s for wz). Variants: full (as configured), "
+        f"test recordings against the {YARDSTICK_NAMES[yardstick]} (m/s for vx, vy; rad/s for "
+        "wz; compare.csv has every yardstick the cells scored). Variants: full (as configured), "
         "no_dyn (λ_dyn = 0), no_align (λ_align = 0), and each grid point's key=value.",
         "",
         best_line(best) + ".",
         "",
         head,
-        "|---|---|---|---|" + "---:|" * len(METRIC_COLUMNS),
+        "|---|---|---|---|" + "---:|" * len(metrics),
     ]
     for _, r in table.iterrows():
-        cells = [_fmt(r[f"{m}_mean"], r[f"{m}_std"]) for m in METRIC_COLUMNS]
+        cells = [_fmt(r[f"{m}_mean"], r[f"{m}_std"]) for m in metrics]
         lines.append(
             f"| {r['aligner']} | {r['encoder']} | {r['variant']} | {r['model']} | "
             + " | ".join(cells)
@@ -152,19 +157,19 @@ def markdown_report(
     reference = None if best is None else best.get("reference")
     lines += ["", "## Paired differences from the reference aligner", ""]
     lines += _paired_lines(
-        pd.DataFrame(columns=PAIRED_COLUMNS) if paired is None else paired, reference
+        pd.DataFrame(columns=PAIRED_COLUMNS) if paired is None else paired, reference, yardstick
     )
     lines += ["", "## Divergence between the robots' test latents", ""]
     lines += _divergence_lines(divergence)
     if sensitivity is not None and not sensitivity.empty:
         lines += ["", "## Sensitivity to the swept keys", ""]
-        lines += sensitivity_lines(sensitivity)
+        lines += sensitivity_lines(sensitivity, metric_name("rmse", "vx", yardstick))
     return "\n".join(lines) + "\n"
 
 
-def plot(table: pd.DataFrame) -> dict[str, bytes]:
-    """The zero-shot row's RMSE of vx, vy and wz per combination, mean with std bars, as
-    PNG and SVG bytes."""
+def plot(table: pd.DataFrame, yardstick: str = "labels") -> dict[str, bytes]:
+    """The zero-shot row's RMSE of vx, vy and wz against ``yardstick`` per combination, mean
+    with std bars, as PNG and SVG bytes."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -179,14 +184,18 @@ def plot(table: pd.DataFrame) -> dict[str, bytes]:
     axes = fig.subplots(1, len(COMPONENTS), squeeze=False)[0]
     x = np.arange(len(rows))
     for ax, comp, colour in zip(axes, COMPONENTS, ("C0", "C1", "C2"), strict=True):
-        mean = rows[f"rmse_{comp}_mean"].to_numpy(dtype=float)
-        std = np.nan_to_num(rows[f"rmse_{comp}_std"].to_numpy(dtype=float))
+        col = metric_name("rmse", comp, yardstick)
+        mean = rows[f"{col}_mean"].to_numpy(dtype=float)
+        std = np.nan_to_num(rows[f"{col}_std"].to_numpy(dtype=float))
         ax.bar(x, mean, yerr=std, capsize=3, color=colour)
         ax.set_xticks(x, labels, rotation=45, ha="right", fontsize=8)
         unit = "rad/s" if comp == "wz" else "m/s"
         ax.set_title(f"RMSE {comp}")
         ax.set_ylabel(unit)
-    fig.suptitle(f"{ZERO_SHOT} (zero-shot on the target), mean ± std over seeds")
+    fig.suptitle(
+        f"{ZERO_SHOT} (zero-shot on the target) against the {YARDSTICK_NAMES[yardstick]}, "
+        "mean ± std over seeds"
+    )
     return _figure_bytes(fig, dpi=120)
 
 
@@ -241,13 +250,16 @@ def json_payload(
     best: dict[str, Any] | None,
     divergence: pd.DataFrame,
     paired: pd.DataFrame | None = None,
+    yardstick: str = "labels",
 ) -> dict[str, Any]:
-    """``compare.json``: the criterion and best combination, the table's rows (with their
-    paired differences from the reference), every cell with its status and folder, the
+    """``compare.json``: the yardstick ranked on, the criterion and best combination, the
+    table's rows (with their paired differences from the reference), every cell with its
+    status and folder, the
     paired differences and the divergences (NaN as null)."""
     paired = pd.DataFrame(columns=PAIRED_COLUMNS) if paired is None else paired
     reference = None if best is None else best.get("reference")
     return {
+        "score_against": yardstick,
         "criterion": CRITERION,
         "best": best,
         "best_line": best_line(best),
@@ -284,15 +296,20 @@ def write_outputs(
     divergence: pd.DataFrame,
     paired: pd.DataFrame | None = None,
     sensitivity: pd.DataFrame | None = None,
+    yardstick: str = "labels",
 ) -> list[Path]:
     """Write compare.{csv,md,json}, compare.{png,svg}, paired.csv and divergence.csv
-    (replacing them); with swept keys, sensitivity.csv and sensitivity-<key>.{png,svg}."""
+    (replacing them); with swept keys, sensitivity.csv and sensitivity-<key>.{png,svg}.
+    The markdown, plots and best combination rank against ``yardstick``; the CSVs hold
+    every yardstick the cells scored."""
     paired = pd.DataFrame(columns=PAIRED_COLUMNS) if paired is None else paired
     n_seeds = len({c.seed for c in cells})
-    payload = json_payload(cells, status, table, best, divergence, paired)
+    payload = json_payload(cells, status, table, best, divergence, paired, yardstick)
     written = {
         "compare.csv": table.to_csv(index=False),
-        "compare.md": markdown_report(table, best, divergence, n_seeds, paired, sensitivity),
+        "compare.md": markdown_report(
+            table, best, divergence, n_seeds, paired, sensitivity, yardstick
+        ),
         "compare.json": json.dumps(payload, indent=2) + "\n",
         "paired.csv": paired.to_csv(index=False),
         "divergence.csv": divergence.to_csv(index=False),
@@ -302,7 +319,7 @@ def write_outputs(
         atomic_write_text(out / name, text, force=True)
         files.append(out / name)
     if not table.empty:
-        for fmt, data in plot(table).items():
+        for fmt, data in plot(table, yardstick).items():
             atomic_write_bytes(out / f"compare.{fmt}", data, force=True)
             files.append(out / f"compare.{fmt}")
     if sensitivity is not None and not sensitivity.empty:
@@ -403,11 +420,13 @@ def _g(value: Any) -> str:
     return f"{value:.4g}" if isinstance(value, float) else str(value)
 
 
-def selection_markdown(selection: pd.DataFrame, ranks: pd.DataFrame) -> str:
+def selection_markdown(
+    selection: pd.DataFrame, ranks: pd.DataFrame, yardstick: str = "labels"
+) -> str:
     """``selection.md``: each label-free score's Spearman ρ against the true target RMSE vx
     (over cells, distinct models and combinations' seed means), the cell it picks next to the
     truly best, and every cell's scores."""
-    from dadyn.compare.selection import RANKED_OVER, SELECTION_MODEL, TRUTH
+    from dadyn.compare.selection import RANKED_OVER, SELECTION_MODEL, truth_column
     from dadyn.selection import SCORES
 
     lines = [
@@ -420,7 +439,8 @@ def selection_markdown(selection: pd.DataFrame, ranks: pd.DataFrame) -> str:
         "Zhong et al. 2010); `*_inputs`: domain classifier / reverse ridge on each input "
         "window's per-feature mean and std, `*_latents`: domain classifier / reverse k-NN on "
         "the model's latents. "
-        f"Truth: `{TRUTH}`, the target test RMSE vx. `ess_*`: the weights' effective sample "
+        f"Truth: `{truth_column(yardstick)}`, the target test RMSE vx against the "
+        f"{YARDSTICK_NAMES[yardstick]}. `ess_*`: the weights' effective sample "
         "size (of the source validation windows scored). See docs/compare.md.",
         "",
         "## Spearman ρ against the true error, and each score's pick",
@@ -448,7 +468,9 @@ def selection_markdown(selection: pd.DataFrame, ranks: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_selection(out: Path, selection: pd.DataFrame, ranks: pd.DataFrame) -> list[Path]:
+def write_selection(
+    out: Path, selection: pd.DataFrame, ranks: pd.DataFrame, yardstick: str = "labels"
+) -> list[Path]:
     """Write ``selection.csv`` (every cell's scores and true error), ``selection_rho.csv``
     (the ranks) and ``selection.md`` (replacing them); nothing without a finished cell."""
     if selection.empty:
@@ -456,7 +478,7 @@ def write_selection(out: Path, selection: pd.DataFrame, ranks: pd.DataFrame) -> 
     written = {
         "selection.csv": selection.to_csv(index=False),
         "selection_rho.csv": ranks.to_csv(index=False),
-        "selection.md": selection_markdown(selection, ranks),
+        "selection.md": selection_markdown(selection, ranks, yardstick),
     }
     for name, text in written.items():
         atomic_write_text(out / name, text, force=True)

@@ -263,12 +263,14 @@ def plot_predictions(
     *,
     window_s: float = 2.0,
     robot: str = "target",
+    true_velocity: np.ndarray | None = None,
 ) -> Figure:
-    """Predicted vs ground-truth vx, vy and wz over time on one recording, three axes.
+    """Predicted vx, vy and wz against the labels (``truth``, black) and, where recorded, the
+    true velocity (grey, dashed) over time on one recording, three axes.
 
     Each model's raw prediction is drawn thin and translucent, its ``window_s`` centred
-    moving average on top; the ground truth is black. Without time stamps the x-axis is the
-    window index (and no smoothing); without ground truth only the predictions are drawn.
+    moving average on top. Without time stamps the x-axis is the window index (and no
+    smoothing); without labels only the predictions are drawn.
     """
     arrays = [*predictions.values(), *([] if truth is None else [truth])]
     n = len(arrays[0]) if arrays else 0
@@ -279,7 +281,9 @@ def plot_predictions(
     models = list(predictions)
     for j, (ax, comp) in enumerate(zip(axes, COMPONENTS, strict=True)):
         if truth is not None:
-            ax.plot(x, truth[:, j], color="black", lw=1.3, label="ground truth", zorder=3)
+            ax.plot(x, truth[:, j], color="black", lw=1.3, label="labels", zorder=3)
+        if true_velocity is not None:
+            ax.plot(x, true_velocity[:, j], color="0.45", lw=1.0, ls="--", label="truth", zorder=4)
         for model in models:
             y = predictions[model][:, j]
             color = model_color(model, models)
@@ -291,8 +295,9 @@ def plot_predictions(
     axes[-1].set_xlabel("time [s]" if timed else "test window")
     axes[0].legend(ncol=3, fontsize=8.5, loc="upper right", framealpha=0.85)
     how = f"thin: raw, thick: {window_s:g} s centred moving average" if timed else "raw"
-    note = "" if truth is not None else "; ground truth not saved in this run folder"
-    fig.suptitle(f"{robot}, test recording {recording}: predicted vs ground truth ({how}{note})")
+    note = "" if truth is not None else "; labels not saved in this run folder"
+    against = "labels and truth" if true_velocity is not None else "labels"
+    fig.suptitle(f"{robot}, test recording {recording}: predicted vs {against} ({how}{note})")
     return fig
 
 

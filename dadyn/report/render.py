@@ -20,7 +20,13 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from dadyn.atomic import atomic_write_bytes, atomic_write_text
-from dadyn.evaluate import METRIC_COLUMNS
+from dadyn.evaluate import (
+    COMPONENTS,
+    METRIC_COLUMNS,
+    metric_columns,
+    present_metric_columns,
+    yardsticks_of,
+)
 from dadyn.export.dead_reckoning import Track
 from dadyn.report import html
 from dadyn.report.plots import (
@@ -33,7 +39,7 @@ from dadyn.report.plots import (
     plot_trajectories,
 )
 from dadyn.report.saved import SavedRun, load_run
-from dadyn.report.tables import HEADERS, markdown_table
+from dadyn.report.tables import HEADERS, YARDSTICK_NAMES, cell, markdown_table
 from dadyn.report.tracks import TRUE_VELOCITY, RecordingTracks, label_free_rows, run_tracks
 
 PLOTS_DIR = "plots"
@@ -163,22 +169,25 @@ def render_plots(
         stems = _stems(run.recordings)
         for rid, stem in stems.items():
             preds = {m: recs[rid] for m, recs in run.predictions.items() if rid in recs}
-            truth = run.truth(rid)
+            truth, true = run.truth(rid), run.true_velocity(rid)
+            plot = plot_predictions(
+                rid, run.time(rid), truth, preds, window_s=smooth_s, robot=target,
+                true_velocity=true,
+            )  # fmt: skip
             out.append(
                 _render(
-                    plot_predictions(
-                        rid, run.time(rid), truth, preds, window_s=smooth_s, robot=target
-                    ),
+                    plot,
                     f"predictions_{stem}",
-                    f"Predicted vs ground-truth velocity, {target} test recording {rid}",
+                    f"Predicted velocity against the labels, {target} test recording {rid}",
                     f"vx, vy and wz of every model over time: raw predictions thin and "
                     f"translucent, a {smooth_s:g} s centred moving average on top"
                     + (
-                        ", ground truth in black."
+                        ", the labels in black"
                         if truth is not None
-                        else ". The run folder holds no ground truth for this recording "
-                        f"(embeddings.npz has no labels/{rid})."
-                    ),
+                        else ". The run folder holds no labels for this recording "
+                        f"(embeddings.npz has no labels/{rid})"
+                    )
+                    + (", the true velocity grey and dashed." if true is not None else "."),
                 )
             )
         out += _trajectory_plots(run, stems, target, tracks)
@@ -205,22 +214,22 @@ def render_plots(
 
 
 def _fmt(value: Any, digits: int = 4) -> str:
-    if isinstance(value, float):
-        return f"{value:.{digits}f}"
-    return str(value)
+    return cell(value, digits)
 
 
 def _per_recording_rows(frame: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
-    cols = [c for c in ("model", "recording", *METRIC_COLUMNS) if c in frame.columns]
+    cols = ["model", "recording", *present_metric_columns(frame)]
     header = [HEADERS.get(c, c) for c in cols]
     rows = [[_fmt(r[c]) for c in cols] for _, r in frame.iterrows()]
     return header, rows
 
 
-def _results_rows(frame: pd.DataFrame) -> tuple[list[str], list[list[str]]]:
-    cols = ["model", *METRIC_COLUMNS]
-    return ["Model", *(HEADERS[c] for c in METRIC_COLUMNS)], [
-        [_fmt(r[c]) for c in cols] for _, r in frame.iterrows()
+def _results_rows(
+    frame: pd.DataFrame, yardstick: str = "labels"
+) -> tuple[list[str], list[list[str]]]:
+    cols = metric_columns(yardstick)
+    return ["Model", *(HEADERS[c] for c in cols)], [
+        [str(r["model"]), *(cell(r[c]) for c in cols)] for _, r in frame.iterrows()
     ]
 
 
@@ -338,6 +347,49 @@ def _dead_reckoning_note(tracks: list[RecordingTracks]) -> str:
     )
 
 
+def _yardstick_tables(run: SavedRun) -> list[tuple[str, str, str]]:
+    """(heading, note, yardstick) of each table beyond the labels' that the run scored."""
+    noted = run.results.get("scored_recordings") or {}
+    n = len(run.recordings)
+    out = []
+    for y in yardsticks_of(run.table):
+        if y == "labels":
+            continue
+        k = noted.get(y, n)
+        out.append(
+            (
+                f"Against the {YARDSTICK_NAMES[y]}",
+                f"The same predictions scored against the {YARDSTICK_NAMES[y]} "
+                f"({'clean_*' if y == 'clean' else 'true_*'} columns) on the same windows, "
+                f"on {k} of {n} test recording{'s' if n != 1 else ''}.",
+                y,
+            )
+        )
+    return out
+
+
+def noise_floor_rows(run: SavedRun) -> tuple[list[str], list[list[str]]]:
+    """The label-noise floor: per robot and yardstick, the labels' RMSE against it (the
+    error of an estimate that reproduced the labels exactly)."""
+    floor = run.results.get("label_noise_floor") or {}
+    header = ["robot", "labels against", "RMSE vx", "RMSE vy", "RMSE wz"]
+    names = dict(zip(("source", "target"), _names(run), strict=True))
+    rows = [
+        [names[role], YARDSTICK_NAMES.get(y, y), *(cell(m.get(f"rmse_{c}")) for c in COMPONENTS)]
+        for role in ("target", "source")
+        for y, m in (floor.get(role) or {}).items()
+        if m
+    ]
+    return header, rows
+
+
+_NOISE_NOTE = (
+    "How far the labels themselves are from each other yardstick on the test recordings: "
+    "an estimate that reproduced the labels exactly would score this against it, so "
+    "differences between rows below these figures are partly the labels' noise."
+)
+
+
 def report_markdown(
     run: SavedRun, plots: list[RenderedPlot], tracks: list[RecordingTracks] | None = None
 ) -> str:
@@ -350,6 +402,15 @@ def report_markdown(
         _results_note(run) + "\n",
         markdown_table(run.table),
     ]
+    for heading, note, y in _yardstick_tables(run):
+        parts += [f"### {heading}\n", note + "\n", markdown_table(run.table, yardstick=y)]
+    header, rows = noise_floor_rows(run)
+    if rows:
+        parts += [
+            "### Label-noise floor\n",
+            _NOISE_NOTE + "\n",
+            _md_table(header, rows, numeric_from=2),
+        ]
     if not run.per_recording.empty:
         parts += [
             "### Per recording\n",
@@ -390,6 +451,14 @@ def report_html(
         f"<p>{escape(_results_note(run))}</p>",
         html.table(header, rows, numeric=numeric),
     ]
+    for heading, note, y in _yardstick_tables(run):
+        header, rows = _results_rows(run.table, y)
+        body += [f"<h3>{escape(heading)}</h3>", f"<p>{escape(note)}</p>"]
+        body.append(html.table(header, rows, numeric=numeric))
+    header, rows = noise_floor_rows(run)
+    if rows:
+        body += ["<h3>Label-noise floor</h3>", f"<p>{escape(_NOISE_NOTE)}</p>"]
+        body.append(html.table(header, rows, numeric=[False, False, True, True, True]))
     if not run.per_recording.empty:
         header, rows = _per_recording_rows(run.per_recording)
         body += [

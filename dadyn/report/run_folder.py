@@ -21,11 +21,12 @@ import torch
 
 from dadyn.atomic import atomic_write_bytes, atomic_write_text, exists_error
 from dadyn.checkpoint import CHECKPOINT_DIR, remove_checkpoints
+from dadyn.evaluate import yardsticks_of
 from dadyn.experiment import Results
 from dadyn.report.manifest import manifest
 from dadyn.report.render import render_report
 from dadyn.report.saved import TRACKS_FILE
-from dadyn.report.tables import markdown_table
+from dadyn.report.tables import YARDSTICK_NAMES, markdown_table
 
 RESULT_FILES = (
     "results.json",
@@ -62,6 +63,18 @@ def _write_tracks(results: Results, path: Path) -> None:
     atomic_write_bytes(path, buf.getvalue(), force=True)
 
 
+def _yardstick_markdown(results: Results) -> str:
+    """The table against the labels, then against each other yardstick the run scored."""
+    parts = [markdown_table(results.table)]
+    for y in yardsticks_of(results.table):
+        if y != "labels":
+            parts += [
+                f"\nAgainst the {YARDSTICK_NAMES[y]}:\n\n",
+                markdown_table(results.table, yardstick=y),
+            ]
+    return "".join(parts)
+
+
 def write_run(results: Results, out: Path, *, force: bool = False, wall_time: float = 0.0) -> Path:
     """Write table, per-recording metrics, predictions, weights, the target test recordings'
     tracks (:data:`~dadyn.report.saved.TRACKS_FILE`, always; empty without poses) and manifest
@@ -89,6 +102,9 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
         "histories": {k: h.losses for k, h in results.histories.items()},
         "diagnostics": results.diagnostics,
         "dataset": results.dataset_summary,
+        "label_noise_floor": results.label_noise,
+        "scored_recordings": results.scored,
+        "rows": results.row_specs,
         "wall_time_s": wall_time,
     }
     atomic_write_text(out / "results.json", json.dumps(payload, indent=2) + "\n", force=True)
@@ -102,7 +118,7 @@ def write_run(results: Results, out: Path, *, force: bool = False, wall_time: fl
         "RMSE and MAE on the target's test recordings, averaged over recordings "
         "(m/s for vx, vy; rad/s for wz).\n\n"
     )
-    atomic_write_text(out / "results.md", title + markdown_table(results.table), force=True)
+    atomic_write_text(out / "results.md", title + _yardstick_markdown(results), force=True)
     buf = io.BytesIO()
     torch.save(results.weights, buf)
     atomic_write_bytes(out / "weights.pt", buf.getvalue(), force=True)

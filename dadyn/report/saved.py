@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from dadyn.evaluate import METRIC_COLUMNS
+from dadyn.evaluate import METRIC_COLUMNS, present_metric_columns
 
 REQUIRED_FILES: tuple[str, ...] = (
     "results.json",
@@ -110,8 +110,13 @@ class SavedRun:
         return self.embeddings.get(f"time/{recording}")
 
     def truth(self, recording: str) -> np.ndarray | None:
-        """Ground-truth (vx, vy, wz) of the target predictions on ``recording``, if saved."""
+        """The labels (vx, vy, wz) of the target predictions on ``recording``, if saved."""
         return self.embeddings.get(f"labels/{recording}")
+
+    def true_velocity(self, recording: str) -> np.ndarray | None:
+        """The true (vx, vy, wz) at the target predictions' windows on ``recording``, where
+        its test recording had ``true_*`` columns."""
+        return self.embeddings.get(f"true/{recording}")
 
 
 def _names(files: list[str]) -> str:
@@ -194,7 +199,7 @@ def _check_table(path: Path, table: pd.DataFrame) -> None:
     for column in ("model", *METRIC_COLUMNS):
         if column not in table.columns:
             raise _tampered(path, f"it has no column {column!r}")
-    for column in METRIC_COLUMNS:
+    for column in present_metric_columns(table):
         numbers = pd.to_numeric(table[column], errors="coerce")
         bad = numbers.isna() & table[column].notna()
         if bad.any():

@@ -1,39 +1,55 @@
-"""Result tables as markdown and as rich tables."""
+"""Result tables as markdown and as rich tables, against one yardstick each."""
 
 from __future__ import annotations
+
+import math
 
 import pandas as pd
 from rich.table import Table
 
-from dadyn.evaluate import METRIC_COLUMNS
+from dadyn.evaluate import COMPONENTS, METRIC_COLUMNS, YARDSTICKS, metric_columns
+
+YARDSTICK_NAMES = {"labels": "labels", "clean": "clean labels", "truth": "truth"}
+"""How a yardstick is named in titles and captions."""
 
 HEADERS = {
-    "rmse_vx": "RMSE vx",
-    "mae_vx": "MAE vx",
-    "rmse_vy": "RMSE vy",
-    "mae_vy": "MAE vy",
-    "rmse_wz": "RMSE wz",
-    "mae_wz": "MAE wz",
+    f"{m}_{prefix}{c}": f"{m.upper()} {c}" + ("" if y == "labels" else f" ({y})")
+    for y, prefix in zip(YARDSTICKS, ("", "clean_", "true_"), strict=True)
+    for c in COMPONENTS
+    for m in ("rmse", "mae")
 }
+"""Column → its header: ``RMSE vx`` against the labels, ``RMSE vx (truth)`` otherwise."""
 
 
-def markdown_table(table: pd.DataFrame, *, digits: int = 4) -> str:
-    """The Table-I layout: one row per model, RMSE and MAE per component."""
-    head = "| Model | " + " | ".join(HEADERS[c] for c in METRIC_COLUMNS) + " |"
-    rule = "|---|" + "---:|" * len(METRIC_COLUMNS)
+def cell(value: object, digits: int = 4) -> str:
+    """A metric as text; NaN (a component a row does not estimate) as an en dash."""
+    if isinstance(value, float) and math.isnan(value):
+        return "–"
+    return f"{value:.{digits}f}" if isinstance(value, float | int) else str(value)
+
+
+def markdown_table(table: pd.DataFrame, *, digits: int = 4, yardstick: str = "labels") -> str:
+    """The Table-I layout: one row per model, RMSE and MAE per component against
+    ``yardstick``."""
+    cols = metric_columns(yardstick)
+    head = "| Model | " + " | ".join(HEADERS[METRIC_COLUMNS[i]] for i in range(len(cols))) + " |"
+    rule = "|---|" + "---:|" * len(cols)
     rows = [
-        f"| {r['model']} | " + " | ".join(f"{r[c]:.{digits}f}" for c in METRIC_COLUMNS) + " |"
+        f"| {r['model']} | " + " | ".join(cell(r[c], digits) for c in cols) + " |"
         for _, r in table.iterrows()
     ]
     return "\n".join([head, rule, *rows]) + "\n"
 
 
-def rich_table(table: pd.DataFrame, *, title: str, digits: int = 4) -> Table:
-    """The same table for the terminal."""
-    out = Table(title=title)
+def rich_table(
+    table: pd.DataFrame, *, title: str, digits: int = 4, yardstick: str = "labels"
+) -> Table:
+    """The same table for the terminal, its title naming the yardstick."""
+    cols = metric_columns(yardstick)
+    out = Table(title=f"{title}, against the {YARDSTICK_NAMES[yardstick]}")
     out.add_column("model")
-    for c in METRIC_COLUMNS:
-        out.add_column(HEADERS[c], justify="right")
+    for i in range(len(cols)):
+        out.add_column(HEADERS[METRIC_COLUMNS[i]], justify="right")
     for _, r in table.iterrows():
-        out.add_row(str(r["model"]), *(f"{r[c]:.{digits}f}" for c in METRIC_COLUMNS))
+        out.add_row(str(r["model"]), *(cell(r[c], digits) for c in cols))
     return out

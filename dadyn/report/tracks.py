@@ -16,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from dadyn.data.schema import DIAGNOSTIC_COLUMNS
+from dadyn.data.schema import TRUTH_COLUMNS
+from dadyn.errors import DadynError
 from dadyn.export.dead_reckoning import Track, dead_reckon, has_poses, on_samples
 from dadyn.report.saved import SavedRun
 
@@ -44,15 +45,17 @@ class RecordingTracks:
 
 
 def label_free_rows(run: SavedRun) -> list[str] | None:
-    """The rows of ``run`` fitted without target labels, in the run's order; None when the
-    run's config or its row list cannot be read back."""
-    from dadyn.experiment import ROW_SETS, ExperimentConfig
+    """The rows of ``run`` fitted without target labels that estimate vx and vy (what a track
+    needs), in the run's order; None when the run's config or its row list cannot be read
+    back."""
+    from dadyn.experiment import ExperimentConfig, resolve_rows
+    from dadyn.registry import PluginError
 
     try:
-        rows = ROW_SETS[ExperimentConfig.model_validate(run.config).rows]
-    except (ValueError, KeyError):
+        rows = resolve_rows(ExperimentConfig.model_validate(run.config).rows)
+    except (KeyError, PluginError, DadynError, ValueError):
         return None
-    free = {r.name for r in rows if "target" not in r.trains_on}
+    free = {r.name for r in rows if "target" not in r.trains_on and {"vx", "vy"} <= set(r.predicts)}
     return [m for m in run.predictions if m in free]
 
 
@@ -77,9 +80,9 @@ def recording_tracks(run: SavedRun, recording: str) -> RecordingTracks | None:
     for model, recs in run.predictions.items():
         if recording in recs and (track := _track(table, at, recs[recording])) is not None:
             out[model] = track
-    if all(c in table.columns for c in DIAGNOSTIC_COLUMNS):
+    if all(c in table.columns for c in TRUTH_COLUMNS):
         idx = np.searchsorted(time, at).clip(0, len(time) - 1)
-        truth = table[list(DIAGNOSTIC_COLUMNS)].to_numpy(float)[idx]
+        truth = table[list(TRUTH_COLUMNS)].to_numpy(float)[idx]
         if (track := _track(table, at, truth)) is not None:
             out[TRUE_VELOCITY] = track
     camera = table[["pose_x", "pose_y"]].to_numpy(float)

@@ -14,15 +14,14 @@ import pandas as pd
 from scipy.optimize import brentq
 from scipy.signal import welch
 
-from dadyn.data.labels import labels_from_poses
 from dadyn.data.recording import Recording
 from dadyn.robot import G0, RobotDescriptor
 from dadyn.sim.body import body_model
 from dadyn.sim.fins import mean_thrust, servo_amplitude
 from dadyn.sim.params import DEFAULT_SENSOR_MODEL, DEFAULT_SETTINGS, HydroParams, SimSettings
 from dadyn.sim.scenarios import make_program, steady_program
-from dadyn.sim.sensors import camera_rows, simulate_imu, to_grid, wrap
-from dadyn.sim.simulate import Simulation, sensor_table, simulate_motion, streams
+from dadyn.sim.sensors import simulate_imu, to_grid, wrap
+from dadyn.sim.simulate import sensor_table, simulate_motion, streams
 
 PAPER_TARGET_RMSE = {"vx": 0.033, "vy": 0.027, "wz": 0.10}
 """The paper's target-only RMSE (Micro-CAT): the scale the label noise is judged against."""
@@ -96,28 +95,6 @@ def speed_table(descriptor: RobotDescriptor, hydro: HydroParams) -> pd.DataFrame
     return pd.DataFrame(rows)
 
 
-def clean_labels(
-    descriptor: RobotDescriptor, sim: Simulation, settings: SimSettings = DEFAULT_SETTINGS
-) -> pd.DataFrame:
-    """The labels the pipeline makes from exact poses at every camera frame (no noise, no
-    dropouts, no outliers): what the labels would be with a perfect camera."""
-    m = sim.motion
-    step = round(m.rate / descriptor.sample_rate)
-    n = sim.commands.time.size
-    _, _, yaw = m.euler()
-    exact = np.full((n, 3), np.nan)
-    rows = camera_rows(n, descriptor.sample_rate, descriptor.sensors.camera.rate)
-    exact[rows] = np.column_stack([m.pos[rows * step, 0], m.pos[rows * step, 1], yaw[rows * step]])
-    return labels_from_poses(
-        sim.commands.time,
-        exact[:, 0],
-        exact[:, 1],
-        exact[:, 2],
-        median_window=settings.label_median_window,
-        smoothing_window=settings.label_smoothing_window,
-    )
-
-
 def label_errors(
     descriptor: RobotDescriptor,
     hydro: HydroParams,
@@ -128,9 +105,10 @@ def label_errors(
 ) -> pd.DataFrame:
     """RMSE of the labels of a mixed program, split into noise and bandwidth parts.
 
-    ``total``: label − true velocity. ``noise``: label − :func:`clean_labels` (what camera
-    noise, dropouts and outliers do). ``bandwidth``: clean label − true velocity (the
-    fin-frequency motion that 30 fps frames and the smoother cannot follow).
+    ``total``: label − true velocity. ``noise``: label − clean label (the recording's
+    ``clean_*``, :mod:`dadyn.sim.labels`: what camera noise, dropouts and outliers do).
+    ``bandwidth``: clean label − true velocity (the fin-frequency motion that 30 fps frames
+    and the smoother cannot follow).
     All on the rows that have a label.
     """
     program = make_program("mixed", descriptor, duration=60.0 * minutes, seed=seed)
@@ -138,11 +116,10 @@ def label_errors(
     yaw0 = float(streams(seed)["initial"].uniform(-math.pi, math.pi))
     sim = simulate_motion(descriptor, hydro, commands, settings=settings, yaw=yaw0)
     table = sensor_table(descriptor, hydro, sim, seed, settings=settings)
-    clean = clean_labels(descriptor, sim, settings)
     rows = []
     for c in ("vx", "vy", "wz"):
-        ok = table[c].notna() & clean[c].notna()
-        label, truth, ref = table[c][ok], table[f"true_{c}"][ok], clean[c][ok]
+        ok = table[c].notna() & table[f"clean_{c}"].notna()
+        label, truth, ref = table[c][ok], table[f"true_{c}"][ok], table[f"clean_{c}"][ok]
         rows.append(
             {
                 "robot": descriptor.name,

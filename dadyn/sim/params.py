@@ -13,9 +13,11 @@ robot and enter the dataset cache key.
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+from dadyn.data.label_mode import LabelMode
 
 Vec3 = tuple[float, float, float]
 NonNeg = Annotated[float, Field(ge=0)]
@@ -64,8 +66,16 @@ class HydroParams(_Frozen):
     )
 
 
+def odd_median_window(value: int) -> int:
+    """``value`` if it is odd (a running median is centred on a frame), else a ValueError."""
+    if value % 2 == 0:
+        raise ValueError(f"the label median window must be an odd number of frames, got {value}")
+    return value
+
+
 class SimSettings(_Frozen):
-    """Numerics, the on-board depth hold and the label pipeline (the same for every robot)."""
+    """Numerics, the on-board depth hold and the label pipeline (the same for every robot;
+    a simulated robot's ``labels`` and ``label_*`` parameters replace the label fields)."""
 
     rate: float = Field(
         default=500.0,
@@ -87,6 +97,41 @@ class SimSettings(_Frozen):
     label_smoothing_window: float = Field(
         default=0.7, gt=0, description="Savitzky–Golay window of the label pipeline [s]"
     )
+    label_max_gap: float = Field(
+        default=0.25, gt=0, description="longest gap between camera frames that is bridged [s]"
+    )
+    label_outlier_threshold: float = Field(
+        default=5.0, gt=0, description="camera outlier threshold [robust standard deviations]"
+    )
+    labels: LabelMode = Field(
+        default="poses",
+        description="label pipeline: poses (camera only, the paper's) or fused (gyro heading "
+        "and yaw rate, accelerometer above the smoother's cutoff; dadyn.data.fused_labels)",
+    )
+    label_bias_window: float = Field(
+        default=30.0, gt=0, description="fused labels: window of the gyro-bias fit [s]"
+    )
+    label_accelerometer: bool = Field(
+        default=True, description="fused labels: the fast part of vx, vy from the accelerometer"
+    )
+
+    @field_validator("label_median_window")
+    @classmethod
+    def _odd_median_window(cls, value: int) -> int:
+        return odd_median_window(value)
+
+    def label_params(self) -> dict[str, Any]:
+        """The label pipeline's keyword arguments for
+        :func:`dadyn.data.fused_labels.labels_from_table` (mode included)."""
+        return {
+            "mode": self.labels,
+            "median_window": self.label_median_window,
+            "smoothing_window": self.label_smoothing_window,
+            "max_gap": self.label_max_gap,
+            "outlier_threshold": self.label_outlier_threshold,
+            "bias_window": self.label_bias_window,
+            "accelerometer": self.label_accelerometer,
+        }
 
 
 class SensorModel(_Frozen):

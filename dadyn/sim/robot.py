@@ -7,17 +7,45 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
+from dadyn.data.label_mode import LabelMode
 from dadyn.data.recording import Recording
 from dadyn.plugin import PluginConfig
 from dadyn.robot import Robot, RobotDescriptor
-from dadyn.sim.params import HydroParams
+from dadyn.sim.params import DEFAULT_SETTINGS, HydroParams, SimSettings, odd_median_window
 from dadyn.sim.scaling import MAX_SCALE, scaled_descriptor, scaled_hydro
+
+LABEL_PARAMS: tuple[str, ...] = (
+    "labels",
+    "label_median_window",
+    "label_smoothing_window",
+    "label_max_gap",
+    "label_outlier_threshold",
+    "label_bias_window",
+    "label_accelerometer",
+)
+"""The robot parameters that choose the label pipeline: the :class:`SimSettings` fields of the
+same names (so they enter the dataset cache key)."""
+
+
+def _label_field(name: str) -> Any:
+    """A config field with the default, constraints and description of ``SimSettings.name``."""
+    info = SimSettings.model_fields[name]
+    return Field(default=info.default, description=info.description, **_bounds(info))
+
+
+def _bounds(info: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for meta in info.metadata:
+        for key in ("gt", "ge", "lt", "le"):
+            if getattr(meta, key, None) is not None:
+                out[key] = getattr(meta, key)
+    return out
 
 
 class SimulatedRobotConfig(PluginConfig):
-    """Where a simulated robot's recordings come from."""
+    """Where a simulated robot's recordings come from, and how they are labelled."""
 
     data_dir: Path | None = Field(
         default=None, description="read canonical recordings from here instead of simulating"
@@ -29,6 +57,35 @@ class SimulatedRobotConfig(PluginConfig):
         description="folder of the simulated-dataset cache (default $DADYN_CACHE_DIR/sim, "
         "else ~/.cache/dadyn/sim)",
     )
+    labels: LabelMode = _label_field("labels")
+    label_median_window: int = _label_field("label_median_window")
+    label_smoothing_window: float = _label_field("label_smoothing_window")
+    label_max_gap: float = _label_field("label_max_gap")
+    label_outlier_threshold: float = _label_field("label_outlier_threshold")
+    label_bias_window: float = _label_field("label_bias_window")
+    label_accelerometer: bool = _label_field("label_accelerometer")
+
+    @field_validator("label_median_window")
+    @classmethod
+    def _odd_median_window(cls, value: int) -> int:
+        return odd_median_window(value)
+
+    @model_validator(mode="after")
+    def _labels_are_simulated(self) -> SimulatedRobotConfig:
+        changed = [k for k in LABEL_PARAMS if getattr(self, k) != getattr(DEFAULT_SETTINGS, k)]
+        if changed and self.data_dir is not None:
+            value = getattr(self, changed[0])
+            raise ValueError(
+                f"{changed[0]}={value} with data_dir={str(self.data_dir)!r}: recordings read "
+                "from a folder keep their labels; drop it, or relabel the logs with dadyn "
+                "import --labels"
+            )
+        return self
+
+    def sim_settings(self) -> SimSettings:
+        """The simulator settings of this robot's recordings: the defaults with the label
+        parameters replaced."""
+        return DEFAULT_SETTINGS.model_copy(update={k: getattr(self, k) for k in LABEL_PARAMS})
 
 
 class ScaledRobotConfig(SimulatedRobotConfig):
@@ -67,7 +124,8 @@ class SimulatedRobot(Robot):
         """Per-robot hydrodynamic parameters, each documented with its source tag."""
 
     def recordings(self) -> list[Recording]:
-        """Recordings from ``data_dir`` when set, else the (cached) simulated default dataset."""
+        """Recordings from ``data_dir`` when set, else the (cached) simulated default dataset,
+        labelled as the config's ``labels`` and ``label_*`` parameters say."""
         if self.config.data_dir is not None:
             from dadyn.data.io import read_recording_folder
 
@@ -80,7 +138,12 @@ class SimulatedRobot(Robot):
             seed=self.config.seed,
             minutes=self.config.minutes,
             cache_dir=self.config.cache_dir,
+            settings=self.sim_settings(),
         )
+
+    def sim_settings(self) -> SimSettings:
+        """The simulator settings of this robot's dataset (its label parameters in place)."""
+        return self.config.sim_settings()
 
 
 class FixedSimulatedRobot(SimulatedRobot):

@@ -17,7 +17,6 @@ from functools import lru_cache
 import numpy as np
 import pandas as pd
 
-from dadyn.data.labels import labels_from_poses
 from dadyn.data.recording import Recording, RecordingMeta, Split
 from dadyn.data.schema import (
     DIAGNOSTIC_COLUMNS,
@@ -29,6 +28,7 @@ from dadyn.data.schema import (
 from dadyn.robot import G0, RobotDescriptor
 from dadyn.sim.body import BodyModel, body_model
 from dadyn.sim.integrate import N_RIGID, KernelModel, kernel_model, simulate_kernel, step_counts
+from dadyn.sim.labels import clean_labels, recording_labels
 from dadyn.sim.params import (
     DEFAULT_SENSOR_MODEL,
     DEFAULT_SETTINGS,
@@ -184,7 +184,11 @@ def sensor_table(
     settings: SimSettings = DEFAULT_SETTINGS,
     sensor_model: SensorModel = DEFAULT_SENSOR_MODEL,
 ) -> pd.DataFrame:
-    """The canonical table of a simulation, with sensor errors drawn from ``seed``'s streams."""
+    """The canonical table of a simulation, with sensor errors drawn from ``seed``'s streams.
+
+    Labels by the configured pipeline (:attr:`SimSettings.labels`); diagnostics: the true
+    planar velocity (``true_*``) and the clean labels (``clean_*``, :mod:`dadyn.sim.labels`).
+    """
     rngs = streams(seed)
     rng_imu, rng_p, rng_cam = rngs["imu"], rngs["pressure"], rngs["camera"]
     motion, cmd = sim.motion, sim.commands
@@ -198,14 +202,6 @@ def sensor_table(
     acc = to_grid(imu.acc_heading(G0), factor)[:n]
     pressure = simulate_pressure(motion, grid, sensors.pressure, hydro, sensor_model, rng_p)
     pose = simulate_camera(motion, grid, sensors.camera, sensor_model, rng_cam)
-    labels = labels_from_poses(
-        grid,
-        pose[:, 0],
-        pose[:, 1],
-        pose[:, 2],
-        median_window=settings.label_median_window,
-        smoothing_window=settings.label_smoothing_window,
-    )
     vx, vy, wz = (a[::factor][:n] for a in motion.planar_velocity())
 
     data: dict[str, np.ndarray] = {
@@ -225,11 +221,14 @@ def sensor_table(
         data[f"fin{i + 1}_amp"] = cmd.amp[:, i]
         data[f"fin{i + 1}_offset"] = wrap(cmd.offset[:, i])
     data["fin_freq"] = cmd.freq
-    data["vx"] = labels["vx"].to_numpy()
-    data["vy"] = labels["vy"].to_numpy()
-    data["wz"] = labels["wz"].to_numpy()
     data["pose_x"], data["pose_y"], data["pose_yaw"] = pose[:, 0], pose[:, 1], pose[:, 2]
+    labels = recording_labels(pd.DataFrame(data), settings)
+    clean = clean_labels(descriptor, sim, settings)
+    for c in LABEL_COLUMNS:
+        data[c] = labels[c].to_numpy()
     data["true_vx"], data["true_vy"], data["true_wz"] = vx, vy, wz
+    for c in LABEL_COLUMNS:
+        data[f"clean_{c}"] = clean[c].to_numpy()
     return pd.DataFrame(data, columns=canonical_columns(descriptor.n_fins))
 
 
@@ -281,6 +280,7 @@ def simulate_recording(
             "scenario": program.name,
             "program_seed": program.seed,
             "duration": program.duration,
+            "labels": settings.labels,
             "config_hash": config_hash(descriptor, hydro, settings, sensor_model),
         },
     )

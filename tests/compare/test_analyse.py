@@ -50,14 +50,16 @@ def test_best_combination(compared) -> None:
     if winner:
         row = zero_shot.loc["mmd"]
         line = (
-            "best on the zero-shot row (AE source head, lowest mean RMSE vx over 2 seed(s), "
+            "best on the zero-shot row (AE source head, lowest mean RMSE vx against the labels "
+            "over 2 seed(s), "
             f"ablations excluded): aligner mmd, encoder cnn, RMSE vx "
             f"{row['rmse_vx_mean']:.4f} ± {row['rmse_vx_std']:.4f} m/s, significantly below "
             f"none: paired difference {stat['mean_diff']:+.4f} m/s"
         )
     else:
         line = (
-            "best on the zero-shot row (AE source head, RMSE vx, ablations excluded): no "
+            "best on the zero-shot row (AE source head, RMSE vx against the labels, ablations "
+            "excluded): no "
             "significant difference from none; no combination's paired RMSE vx is "
             "significantly lower (Wilcoxon p < 0.05 and 95 % CI below 0)"
         )
@@ -90,7 +92,7 @@ def test_best_combination_ranks_full_zero_shot_rows_only() -> None:
     best = best_combination(table)
     assert best == {
         "aligner": "kl", "encoder": "cnn", "variant": FULL, "rmse_vx_mean": 0.20,
-        "rmse_vx_std": 0.02,
+        "rmse_vx_std": 0.02, "score_against": "labels",
         "n_seeds": 3, "criterion": CRITERION, "reference": None, "significant": None,
         "n_pairs": None, "mean_diff": None, "ci95": None, "p_value": None,
     }  # fmt: skip

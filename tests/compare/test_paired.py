@@ -201,7 +201,8 @@ def test_best_names_the_lowest_significant_combination() -> None:
     assert best["p_value"] == pytest.approx(2 / 512)
     line = best_line(best)
     assert line.startswith(
-        f"best on the zero-shot row ({ZERO_SHOT}, lowest mean RMSE vx over 3 seed(s), "
+        f"best on the zero-shot row ({ZERO_SHOT}, lowest mean RMSE vx against the labels over "
+        "3 seed(s), "
         "ablations excluded): aligner kl, encoder cnn, RMSE vx "
     )
     assert line.endswith(
@@ -217,7 +218,8 @@ def test_best_line_without_a_significant_winner() -> None:
     best = best_combination(table, paired, "none")
     assert best is not None and best["aligner"] == "mmd" and best["significant"] is False
     assert best_line(best) == (
-        f"best on the zero-shot row ({ZERO_SHOT}, RMSE vx, ablations excluded): no significant "
+        f"best on the zero-shot row ({ZERO_SHOT}, RMSE vx against the labels, ablations "
+        "excluded): no significant "
         "difference from none; no combination's paired RMSE vx is significantly lower "
         "(Wilcoxon p < 0.05 and 95 % CI below 0)"
     )

@@ -503,3 +503,29 @@ def test_duplicate_recording_ids(tmp_path: Path) -> None:
     with pytest.raises(RecordingError) as info:
         read_recording_folder(tmp_path)
     assert str(info.value) == f"{tmp_path}: recording id 'same' is used by a.csv and b.parquet"
+
+
+def test_clean_and_true_columns_cut_short_are_refused_and_empty_fields_are_nan(
+    tmp_path: Path,
+) -> None:
+    """Diagnostic columns written as the last ones in a CSV: empty fields (a NaN burst) read
+    as NaN like the labels' do, and a line whose clean_* values are missing is refused, not
+    NaN-filled."""
+    rec = canonical_recording(n_rows=20)
+    for c in ("true_vx", "true_vy", "true_wz", "clean_vx", "clean_vy", "clean_wz"):
+        rec.table[c] = 0.1
+    rec.table.loc[4:9, ["clean_vx", "clean_vy", "clean_wz"]] = np.nan
+    path = write_recording(rec, tmp_path / "r.csv")
+    back = read_recording(path).table
+    assert back["clean_vx"].isna().to_numpy().nonzero()[0].tolist() == list(range(4, 10))
+    pd.testing.assert_frame_equal(back, rec.table, check_exact=True)
+
+    lines = path.read_text().splitlines()
+    assert lines[0].endswith("true_wz,clean_vx,clean_vy,clean_wz")
+    n = lines[0].count(",") + 1
+    lines[12] = lines[12].rsplit(",", 3)[0]
+    path.write_text("\n".join(lines) + "\n")
+    assert refusal(path) == (
+        f"{path}: line 13: fewer fields than the header's {n} ({n - 3}): the line is cut "
+        "short (a truncated file?); its missing values cannot be told from NaN"
+    )

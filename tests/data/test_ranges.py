@@ -297,3 +297,22 @@ def test_gaps_in_time_are_a_warning() -> None:
             "the gaps"
         ],
     )
+
+
+@pytest.mark.parametrize("prefix", ["true_", "clean_"])
+def test_diagnostic_speeds_and_rates_get_the_label_checks_and_messages(prefix: str) -> None:
+    """A ``true_*`` or ``clean_*`` column in cm/s or deg/s is refused with the message its
+    label column gets, the column's name swapped."""
+    messages = {}
+    for name in ("vx", f"{prefix}vx", "wz", f"{prefix}wz"):
+        rec = _moving(canonical_recording(n_rows=500))
+        if name.endswith("vx"):
+            rec.table[name] = 100.0 * rec.table["vx"]
+        else:
+            rec.table[name] = np.degrees(rec.table["gyro_z"])
+        messages[name], _ = _issues(rec)
+    for base in ("vx", "wz"):
+        (label,) = messages[base]
+        assert messages[f"{prefix}{base}"] == [label.replace(base, f"{prefix}{base}")]
+    assert "cm/s × 0.01" in messages[f"{prefix}vx"][0]
+    assert "deg/s × π/180" in messages[f"{prefix}wz"][0]

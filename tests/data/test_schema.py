@@ -7,11 +7,13 @@ import re
 import pytest
 
 from dadyn.data.schema import (
+    CLEAN_COLUMNS,
     DIAGNOSTIC_COLUMNS,
     FIN_FREQ_COLUMN,
     LABEL_COLUMNS,
     POSE_COLUMNS,
     SENSOR_COLUMNS,
+    TRUTH_COLUMNS,
     UNITS,
     ColumnRole,
     column_role,
@@ -30,7 +32,9 @@ def test_sensor_columns_follow_the_design() -> None:
     )
     assert LABEL_COLUMNS == ("vx", "vy", "wz")
     assert POSE_COLUMNS == ("pose_x", "pose_y", "pose_yaw")
-    assert DIAGNOSTIC_COLUMNS == ("true_vx", "true_vy", "true_wz")
+    assert TRUTH_COLUMNS == ("true_vx", "true_vy", "true_wz")
+    assert CLEAN_COLUMNS == ("clean_vx", "clean_vy", "clean_wz")
+    assert DIAGNOSTIC_COLUMNS == TRUTH_COLUMNS + CLEAN_COLUMNS
 
 
 def test_fin_columns_shared_and_per_fin_frequency() -> None:
@@ -107,6 +111,8 @@ def test_every_known_column_has_a_role_and_a_unit() -> None:
         ("pose_x", "m"),
         ("pose_yaw", "rad"),
         ("true_wz", "rad/s"),
+        ("clean_vx", "m/s"),
+        ("clean_wz", "rad/s"),
     ],
 )
 def test_units(name: str, unit: str) -> None:
@@ -125,5 +131,6 @@ def test_roles_decide_where_nan_is_allowed() -> None:
     assert column_role("fin2_freq") is ColumnRole.FREQUENCY
     assert column_role("fin_freq") is ColumnRole.FREQUENCY
     assert column_role("true_vx") is ColumnRole.DIAGNOSTIC
+    assert column_role("clean_wz") is ColumnRole.DIAGNOSTIC
     nan_ok = {role for role in ColumnRole if role.may_be_nan}
     assert nan_ok == {ColumnRole.LABEL, ColumnRole.POSE, ColumnRole.DIAGNOSTIC}

@@ -387,3 +387,21 @@ def test_validate_recording_rejects_an_empty_id() -> None:
 def test_fin_columns_match_the_factory() -> None:
     table = canonical_table(n_fins=4)
     assert [c for c in table.columns if c.startswith("fin")] == fin_columns(4)
+
+
+@pytest.mark.parametrize("column", ["true_vx", "clean_vx", "clean_wz"])
+def test_diagnostics_follow_the_label_nan_rule(column: str) -> None:
+    """A burst of NaN in a truth or clean-label column is allowed, as in a label column; an
+    infinite value is refused with the label's message, the role's name swapped."""
+    table = canonical_table()
+    table[column] = 0.05
+    table.loc[10:29, column] = np.nan
+    assert messages(table) == []
+    label = "wz" if column.endswith("wz") else "vx"
+    table.loc[[3, 5], [label, column]] = np.inf
+    expected = [
+        f"{SRC}: column {name!r}, row 3: inf in a {role} column (the first of 2 infinite rows; "
+        f"{role}s may be NaN, never infinite)"
+        for name, role in ((label, "label"), (column, "diagnostic"))
+    ]
+    assert messages(table) == expected

@@ -7,6 +7,7 @@ from io import StringIO
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 from rich.console import Console
 from typer.testing import CliRunner
 
@@ -147,3 +148,19 @@ def test_every_format_has_a_command() -> None:
     for name, fmt in FORMATS.items():
         usage = runner.invoke(app, ["import", name, "--help"], env=ENV)
         assert usage.exit_code == 0 and f"{{{fmt.argument}}}" in usage.stdout
+
+
+def test_import_labels_flag(lab: Path) -> None:
+    """``--labels fused`` gives the library's fused import; without it the pose labels."""
+    args = ["import", "csv", str(lab / "lab.csv"), "--mapping", str(lab / "map.toml")]
+    for labels in ("poses", "fused"):
+        res = runner.invoke(app, [*args, "--out", str(lab / labels), "--labels", labels], env=ENV)
+        assert res.exit_code == 0, res.output
+    direct = import_log("csv", lab / "lab.csv", lab / "map.toml", lab / "lib", labels="fused")
+    fused = json.loads((lab / "fused" / "lab.json").read_text())["provenance"]
+    assert fused["labels"] == "fused"
+    assert "labels" not in json.loads((lab / "poses" / "lab.json").read_text())["provenance"]
+    table = pd.read_parquet(lab / "fused" / "lab.parquet")
+    pd.testing.assert_frame_equal(table, direct.recording.table, check_exact=True)
+    res = runner.invoke(app, [*args, "--out", str(lab / "x"), "--labels", "ekf"], env=ENV)
+    assert res.exit_code == 2 and "'ekf' is not one of 'poses', 'fused'" in res.output

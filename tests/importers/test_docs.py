@@ -55,3 +55,14 @@ def test_the_range_table_states_the_bounds_in_use() -> None:
     )
     assert f"{ranges.MIN_SAMPLE_RATE:g} to {ranges.MAX_SAMPLE_RATE:,g} Hz".replace(",", " ") in text
     assert f"no step over {ranges.GAP_STEPS:g} median steps" in text
+
+
+def test_the_truth_and_label_mode_fragments_are_valid() -> None:
+    truth = next(b for b in BLOCKS if "true_vx" in b).strip()
+    fused = next(b for b in BLOCKS if 'mode = "fused"' in b)
+    with_truth = BLOCKS[0].replace("[columns]", truth, 1)
+    mapping = parse_mapping(with_truth, source="md", kind="tabular")
+    assert mapping.columns["true_vx"].unit == "cm/s"
+    assert mapping.columns["true_wz"].unit == "deg/s"
+    labels = parse_mapping(BLOCKS[0] + fused, source="md", kind="tabular").labels
+    assert (labels.mode, labels.bias_window, labels.accelerometer) == ("fused", 30.0, True)

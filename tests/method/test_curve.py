@@ -53,6 +53,7 @@ def test_break_even_is_the_fewest_minutes_within_five_percent() -> None:
         "target_only": pytest.approx(0.062),
         "best_model": SOURCE_ONLY,
         "best": pytest.approx(0.06),
+        "score_against": "labels",
     }
     assert break_even(curve_summary(curve), tolerance=0.01) is None
 

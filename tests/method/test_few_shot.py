@@ -11,18 +11,19 @@ from torch.nn import functional as F
 import dadyn.train
 from dadyn.experiment import (
     AE_TARGET_HEAD,
+    BASELINE_ROWS,
     FEW_SHOT_ROWS,
     FINE_TUNED,
     HEAD_FINE_TUNED,
     JOINT_UP_WEIGHTED,
     PAPER_ROWS,
-    ROW_SETS,
     SOURCE_ONLY,
     ExperimentConfig,
     FineTuneRow,
     Results,
     SupervisedRow,
     TargetLabels,
+    resolve_rows,
     run_experiment,
 )
 from dadyn.models.baseline import Regressor
@@ -122,8 +123,9 @@ def test_a_fine_tune_needs_a_positive_learning_rate_scale(scale: float) -> None:
 
 
 def test_the_row_lists_are_defined_once() -> None:
-    assert ROW_SETS["paper"] == PAPER_ROWS
-    assert ROW_SETS["all"] == PAPER_ROWS + FEW_SHOT_ROWS
+    assert resolve_rows("paper") == PAPER_ROWS
+    assert resolve_rows("all") == PAPER_ROWS + FEW_SHOT_ROWS + BASELINE_ROWS
+    assert resolve_rows("few-shot,paper,few-shot") == FEW_SHOT_ROWS + PAPER_ROWS
     assert ExperimentConfig().rows == "paper"
     assert [r.name for r in FEW_SHOT_ROWS] == [
         HEAD_FINE_TUNED,
@@ -145,8 +147,12 @@ def few_shot(toy_data) -> Results:
 
 @pytest.mark.slow
 def test_all_rows_run_under_a_budget(few_shot) -> None:
-    assert list(few_shot.table["model"]) == [r.name for r in PAPER_ROWS + FEW_SHOT_ROWS]
-    assert few_shot.table.drop(columns="model").notna().all().all()
+    rows = PAPER_ROWS + FEW_SHOT_ROWS + BASELINE_ROWS
+    assert list(few_shot.table["model"]) == [r.name for r in rows]
+    for spec in rows:
+        got = few_shot.table[few_shot.table["model"] == spec.name]
+        for c in ("vx", "vy", "wz"):
+            assert got[f"rmse_{c}"].notna().all() == (c in spec.predicts), (spec.name, c)
 
 
 @pytest.mark.slow

@@ -91,7 +91,7 @@ def _assert_same(got: Results, want: Results) -> None:
     for row, recs in want.predictions.items():
         assert recs.keys() == got.predictions[row].keys()
         for rid, arr in recs.items():
-            assert np.array_equal(got.predictions[row][rid], arr), (row, rid)
+            assert np.array_equal(got.predictions[row][rid], arr, equal_nan=True), (row, rid)
     assert got.weights.keys() == want.weights.keys()
     for name, state in want.weights.items():
         assert state.keys() == got.weights[name].keys()
@@ -338,7 +338,7 @@ def _assert_same_files(got: dict[str, object], want: dict[str, object]) -> None:
     assert got["results"] == want["results"]
     assert got["predictions"].keys() == want["predictions"].keys()
     for key, arr in want["predictions"].items():
-        assert np.array_equal(got["predictions"][key], arr), key
+        assert np.array_equal(got["predictions"][key], arr, equal_nan=True), key
     for name, state in want["weights"].items():
         for key, tensor in state.items():
             assert torch.equal(got["weights"][name][key], tensor), (name, key)

@@ -100,7 +100,7 @@ def test_seed_offset_fixes_a_supervised_row(toy_data, full) -> None:
     pd.testing.assert_frame_equal(_row(res, "again"), want)
 
 
-@pytest.mark.parametrize("trains_on", [(), ("robot",), ("source", "sauce")])
+@pytest.mark.parametrize("trains_on", [(), ("robot",), ("source", "sauce"), ("target", "target")])
 def test_a_row_must_train_on_known_robots(trains_on) -> None:
     with pytest.raises(ValueError, match="trains_on must name 'source' and/or 'target'"):
         SupervisedRow("bad", trains_on)

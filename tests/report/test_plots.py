@@ -125,7 +125,7 @@ def test_prediction_figure_draws_truth_raw_and_smoothed(run: SavedRun, truth) ->
     assert [ax.get_ylabel() for ax in axes] == ["vx [m/s]", "vy [m/s]", "wz [rad/s]"]
     for j, ax in enumerate(axes):
         lines = {ln.get_label(): ln for ln in ax.get_lines()}
-        np.testing.assert_array_equal(lines["ground truth"].get_ydata(), truth[rid][:, j])
+        np.testing.assert_array_equal(lines["labels"].get_ydata(), truth[rid][:, j])
         for model, p in preds.items():
             np.testing.assert_allclose(lines[model].get_xdata(), t)
             np.testing.assert_allclose(lines[model].get_ydata(), moving_average(t, p[:, j], 1.5))
@@ -134,9 +134,16 @@ def test_prediction_figure_draws_truth_raw_and_smoothed(run: SavedRun, truth) ->
         assert len(ax.get_lines()) == 1 + 2 * len(preds)
     assert "1.5 s centred moving average" in fig.texts[0].get_text()
 
+    shifted = truth[rid] + 1.0
+    both = plot_predictions(rid, t, run.truth(rid), preds, true_velocity=shifted)
+    for j, ax in enumerate(both.axes[:3]):
+        lines = {ln.get_label(): ln for ln in ax.get_lines()}
+        np.testing.assert_array_equal(lines["truth"].get_ydata(), shifted[:, j])
+    assert "predicted vs labels and truth" in both.texts[0].get_text()
+
     bare = plot_predictions(rid, t, None, preds)
-    assert "ground truth not saved" in bare.texts[0].get_text()
-    assert all("ground truth" not in ln.get_label() for ln in bare.axes[0].get_lines())
+    assert "labels not saved" in bare.texts[0].get_text()
+    assert all(ln.get_label() not in ("labels", "truth") for ln in bare.axes[0].get_lines())
 
 
 def test_training_curves_use_log_scale_only_where_positive() -> None:

@@ -147,7 +147,7 @@ def test_missing_ground_truth_is_said(run_copy: Path) -> None:
     render_report(run_copy)
     md = (run_copy / "report.md").read_text(encoding="utf-8")
     rid = load_run(run_copy).recordings[0]
-    assert f"holds no ground truth for this recording (embeddings.npz has no labels/{rid})" in md
+    assert f"holds no labels for this recording (embeddings.npz has no labels/{rid})" in md
 
 
 @pytest.mark.parametrize("missing", REQUIRED_FILES)

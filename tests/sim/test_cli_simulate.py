@@ -4,11 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
 from dadyn.cli import app
 from dadyn.data.io import read_recording_folder
+from dadyn.sim.params import DEFAULT_SETTINGS
 from dadyn.sim.scaling import scaled_descriptor, scaled_hydro
 from dadyn_microcat import MICROCAT_DESCRIPTOR
 from dadyn_ucat.descriptor import UCAT_DESCRIPTOR
@@ -103,3 +106,58 @@ def test_simulate_bad_override(tmp_path: Path, override: str, lines: list[str]) 
     assert res.exit_code == 1
     assert res.stderr.strip().splitlines() == lines
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "labels"),
+    [
+        ([], "poses"),
+        (["--labels", "fused"], "fused"),
+        (["-o", "labels=fused"], "fused"),
+        (["--labels", "fused", "-o", "labels=fused"], "fused"),
+        (["--labels", "poses"], "poses"),
+    ],
+)
+def test_simulate_labels_reach_the_simulator(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, args: list[str], labels: str
+) -> None:
+    calls: list[dict[str, object]] = []
+
+    def fake_simulate(descriptor: object, hydro: object, **kwargs: object) -> list[Path]:
+        calls.append(kwargs)
+        return []
+
+    monkeypatch.setattr("dadyn.sim.dataset.simulate_dataset", fake_simulate)
+    cmd = ["simulate", "microcat", "-o", "label_smoothing_window=0.5", *args]
+    res = runner.invoke(app, [*cmd, "--out", str(tmp_path / "o")])
+    assert res.exit_code == 0, res.output
+    (call,) = calls
+    expected = {"labels": labels, "label_smoothing_window": 0.5}
+    assert call["settings"] == DEFAULT_SETTINGS.model_copy(update=expected)
+
+
+def test_simulate_labels_that_disagree_are_refused(tmp_path: Path) -> None:
+    args = ["simulate", "ucat", "--labels", "poses", "-o", "labels=fused"]
+    res = runner.invoke(app, [*args, "--out", str(tmp_path / "o")])
+    assert res.exit_code == 1
+    assert res.stderr.strip() == "error: --labels poses and -o labels=fused disagree; give one"
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.slow
+def test_simulate_fused_changes_only_the_labels(tmp_path: Path) -> None:
+    """The same seed with ``--labels fused`` gives the same sensors, poses and truth, other
+    labels on the same rows, and says so in the provenance."""
+    out = {}
+    for labels in ("poses", "fused"):
+        out[labels] = tmp_path / labels
+        args = ["simulate", "microcat", "--minutes", "0.5", "--seed", "3", "--workers", "1"]
+        res = runner.invoke(app, [*args, "--labels", labels, "--out", str(out[labels])])
+        assert res.exit_code == 0, res.output
+    poses, fused = (read_recording_folder(out[k], descriptor=MICROCAT_DESCRIPTOR) for k in out)
+    for a, b in zip(poses, fused, strict=True):
+        kept = [c for c in a.table.columns if c not in ("vx", "vy", "wz") and "clean" not in c]
+        pd.testing.assert_frame_equal(a.table[kept], b.table[kept], check_exact=True)
+        assert a.table["vx"].isna().equals(b.table["vx"].isna())
+        assert not np.allclose(a.table["wz"].dropna(), b.table["wz"].dropna())
+        assert (a.meta.provenance["labels"], b.meta.provenance["labels"]) == ("poses", "fused")
