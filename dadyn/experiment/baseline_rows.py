@@ -20,27 +20,15 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from dadyn.data.windows import WindowSet
-from dadyn.errors import DadynError
 from dadyn.experiment.context import RowContext
 from dadyn.experiment.rows import FittedRow, RowSpec
+from dadyn.experiment.yaw_rate import last_gyro
 
 GYRO = "gyro"
 MEAN = "mean"
 RIDGE = "ridge"
 RIDGE_ALPHAS: tuple[float, ...] = tuple(float(a) for a in np.logspace(-2, 5, 15))
 """The ridge penalties tried (on standardised inputs)."""
-
-
-def last_sample(ctx: RowContext, ws: WindowSet, feature: str) -> np.ndarray:
-    """``feature`` at each window's last sample, in its raw (SI) units: the scaled samples
-    mapped back through the scaling of the robot the windows come from."""
-    names = ctx.data.source.feature_names
-    if feature not in names:
-        raise DadynError(f"the run's features have no {feature!r} column; it has {names}")
-    j = names.index(feature)
-    scaling = (ctx.data.source if ws.domain == 0 else ctx.data.target).scaling
-    scaled = ws.samples[ws.starts + ws.config.length - 1, j].double().numpy()
-    return scaled * scaling.scale[j] + scaling.offset[j]
 
 
 @dataclass(frozen=True)
@@ -53,7 +41,7 @@ class GyroRow(RowSpec):
     def fit(self, ctx: RowContext) -> FittedRow:
         def predict(ws: WindowSet) -> np.ndarray:
             out = np.full((len(ws), 3), np.nan, dtype=np.float32)
-            out[:, 2] = last_sample(ctx, ws, "gyro_z") / float(ctx.divisor(ws)[2])
+            out[:, 2] = last_gyro(ctx.domain(ws), ws) / float(ctx.divisor(ws)[2])
             return out
 
         return FittedRow(predict=predict)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -41,6 +41,18 @@ class TargetLabels(BaseModel):
     )
 
 
+class HeadConfig(BaseModel):
+    """What the rows' outputs are made of beyond their models (:mod:`dadyn.experiment.yaw_rate`)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    wz_from: Literal["model", "gyro-residual", "gyro"] = Field(
+        default="model",
+        description="the rows' yaw rate: from the model (the paper's), the window's last "
+        "gyro_z plus a learned residual (gyro-residual), or the gyro unchanged (gyro)",
+    )
+
+
 class ExperimentConfig(BaseModel):
     """Everything that fixes a run (with the seed)."""
 
@@ -64,6 +76,7 @@ class ExperimentConfig(BaseModel):
     )
     train: TrainConfig = TrainConfig()
     hidden: int = Field(default=128, gt=0, description="decoder and dynamics-head width")
+    head: HeadConfig = HeadConfig()
     target_labels: TargetLabels = TargetLabels()
     rows: str = Field(
         default="paper",

@@ -14,9 +14,10 @@ import numpy as np
 import torch
 
 from dadyn.checkpoint import Checkpointer, StageCheckpoint
-from dadyn.data.dataset import TransferDataset
+from dadyn.data.dataset import DomainData, TransferDataset
 from dadyn.data.windows import WindowSet
 from dadyn.experiment.config import ExperimentConfig
+from dadyn.experiment.yaw_rate import residual_windows
 from dadyn.models.aligner import Aligner
 from dadyn.models.autoencoder import Autoencoder
 from dadyn.progress import Reporter
@@ -102,8 +103,19 @@ class RowContext:
     )
 
     def windows(self, domains: Sequence[Domain], split: str) -> list[WindowSet]:
-        """Each named robot's windows of ``split``, in the order named."""
-        return [getattr(self.data, d).splits[split] for d in domains]
+        """Each named robot's windows of ``split`` as the rows train on them, in the order
+        named: with ``head.wz_from=gyro-residual`` their wz labels are the residual from the
+        gyro (:func:`~dadyn.experiment.yaw_rate.residual_windows`)."""
+        sets = [getattr(self.data, d).splits[split] for d in domains]
+        if self.config.head.wz_from != "gyro-residual":
+            return sets
+        return [
+            residual_windows(getattr(self.data, d), ws) for d, ws in zip(domains, sets, strict=True)
+        ]
+
+    def domain(self, windows: WindowSet) -> DomainData:
+        """The robot ``windows`` come from."""
+        return self.data.source if windows.domain == 0 else self.data.target
 
     def labelled(self, domain: Domain, split: str) -> int:
         """How many of ``domain``'s ``split`` windows have a label (under the run's budget)."""

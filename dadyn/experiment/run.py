@@ -28,6 +28,7 @@ from dadyn.experiment.context import ALIGNER, AUTOENCODER, Domain, RowContext
 from dadyn.experiment.row_set import resolve_rows
 from dadyn.experiment.rows import FittedRow, RowSpec
 from dadyn.experiment.selection_inputs import selection_inputs
+from dadyn.experiment.yaw_rate import anchored
 from dadyn.progress import NullReporter, Reporter
 from dadyn.registry import registry
 from dadyn.train import History, encode
@@ -171,6 +172,19 @@ def describe_spec(spec: RowSpec) -> dict[str, Any]:
     }
 
 
+def _anchored(fitted: FittedRow, spec: RowSpec, ctx: RowContext) -> FittedRow:
+    """``fitted`` with its wz taken as ``head.wz_from`` says (rows that learn nothing kept)."""
+    if not spec.learns:
+        return fitted
+    predict = anchored(
+        fitted.predict,
+        ctx.config.head.wz_from,
+        ctx.domain,
+        lambda ws: float(ctx.divisor(ws)[2]),
+    )
+    return dataclasses.replace(fitted, predict=predict)
+
+
 def _check_rows(rows: Sequence[RowSpec]) -> None:
     if not rows:
         raise ValueError("run_experiment needs at least one row spec")
@@ -302,7 +316,7 @@ def run_experiment(
     fits: dict[str, FittedRow] = {}
     scores = []
     for spec in fitted:
-        fits[spec.name] = spec.fit(ctx)
+        fits[spec.name] = _anchored(spec.fit(ctx), spec, ctx)
         scores.append(_add_row(res, spec.name, fits[spec.name], test, scales["target"]))
     if ctx.trained is not None:
         res.histories[AUTOENCODER] = ctx.trained.history

@@ -51,7 +51,7 @@ def selection_inputs(
     out: dict[str, np.ndarray] = {}
     encoder = ctx.trained.model.encoder if ctx.trained is not None else None
     for key, (domain, split) in SELECTION_SPLITS.items():
-        (ws,) = ctx.windows([domain], split)
+        ws = getattr(ctx.data, domain).splits[split]
         ws = _subsample(ws.labelled() if domain == "source" else ws, ctx.config.seed)
         out[f"{key}/inputs"] = input_summary(ws.x())
         if encoder is not None:

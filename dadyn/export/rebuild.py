@@ -199,6 +199,12 @@ def rebuild_row(run_dir: Path | str, name: str) -> RebuiltRow:
     run_dir = Path(run_dir)
     config_json, weights = _read_run(run_dir)
     config = ExperimentConfig.model_validate(config_json)
+    if config.head.wz_from != "model":
+        raise ExportError(
+            f"{run_dir}: the run's rows take wz from the gyro (head.wz_from="
+            f"{config.head.wz_from}), which export has no graph form for yet; export a run "
+            "with head.wz_from=model"
+        )
     spec = _spec(name, config)
     data = load_dataset(config)
     _check_scalings(run_dir, data)

@@ -28,6 +28,11 @@ class CnnConfig(PluginConfig):
         description="dense layers after pooling; false: the latent is the flattened pooled "
         "map (channels × pooled length; hidden and latent_dim unused)",
     )
+    last_sample: bool = Field(
+        default=False,
+        description="append the window's last (standardised) sample to the flattened pooled "
+        "map, before the dense layers: the state where the label is taken",
+    )
 
 
 class CnnEncoder(Encoder):
@@ -45,7 +50,7 @@ class CnnEncoder(Encoder):
             n_features, config.channels, config.kernel_size, padding=config.kernel_size // 2
         )
         pooled = (window + 2 * (config.kernel_size // 2) - config.kernel_size + 1) // config.pool
-        flat = config.channels * pooled
+        flat = config.channels * pooled + (n_features if config.last_sample else 0)
         self._latent_dim = config.latent_dim if config.dense else flat
         self.head: nn.Module = (
             nn.Sequential(
@@ -63,5 +68,5 @@ class CnnEncoder(Encoder):
         return self._latent_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        h = torch.relu(max_pool1d(self.conv(x.transpose(1, 2)), self.config.pool))
-        return self.head(h)
+        h = torch.relu(max_pool1d(self.conv(x.transpose(1, 2)), self.config.pool)).flatten(1)
+        return self.head(self.with_last_sample(h, x, self.config.last_sample))

@@ -40,6 +40,13 @@ class Encoder(Plugin, nn.Module):
                 f"got {n_features} and {window}"
             )
 
+    @staticmethod
+    def with_last_sample(pooled: torch.Tensor, x: torch.Tensor, enabled: bool) -> torch.Tensor:
+        """``pooled`` features (B, P) followed by the window's last sample ``x[:, -1]`` (B, F)
+        when ``enabled``: the state at the window's end, where the label is taken, which
+        pooling over the whole window averages away."""
+        return torch.cat([pooled, x[:, -1]], dim=1) if enabled else pooled
+
     @property
     @abstractmethod
     def latent_dim(self) -> int:

@@ -30,6 +30,11 @@ class RecurrentConfig(PluginConfig):
         default=0.0, ge=0, lt=1, description="dropout between stacked layers (layers > 1)"
     )
     latent_dim: int = Field(default=16, gt=0, description="size of the latent vector")
+    last_sample: bool = Field(
+        default=False,
+        description="append the window's last (standardised) sample to the final hidden state "
+        "before the linear map to the latent",
+    )
 
 
 class GruConfig(RecurrentConfig):
@@ -56,7 +61,8 @@ class _RecurrentEncoder(Encoder):
             dropout=config.dropout if config.layers > 1 else 0.0,
             batch_first=True,
         )
-        self.head = nn.Linear(config.hidden, config.latent_dim)
+        extra = n_features if config.last_sample else 0
+        self.head = nn.Linear(config.hidden + extra, config.latent_dim)
 
     @property
     def latent_dim(self) -> int:
@@ -64,7 +70,7 @@ class _RecurrentEncoder(Encoder):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         out, _ = self.rnn(x)
-        return self.head(out[:, -1])
+        return self.head(self.with_last_sample(out[:, -1], x, self.config.last_sample))
 
 
 class GruEncoder(_RecurrentEncoder):
@@ -105,6 +111,11 @@ class TransformerConfig(PluginConfig):
         default="mean", description="latent from the time-averaged outputs or the last one"
     )
     latent_dim: int = Field(default=16, gt=0, description="size of the latent vector")
+    last_sample: bool = Field(
+        default=False,
+        description="append the window's last (standardised) sample to the pooled output "
+        "before the linear map to the latent",
+    )
 
 
 class TransformerEncoder(Encoder):
@@ -133,7 +144,8 @@ class TransformerEncoder(Encoder):
             batch_first=True,
         )
         self.layers = nn.TransformerEncoder(layer, config.layers, enable_nested_tensor=False)
-        self.head = nn.Linear(config.d_model, config.latent_dim)
+        extra = n_features if config.last_sample else 0
+        self.head = nn.Linear(config.d_model + extra, config.latent_dim)
 
     @property
     def latent_dim(self) -> int:
@@ -145,4 +157,5 @@ class TransformerEncoder(Encoder):
         if t > pos.shape[0]:
             pos = sinusoidal_positions(t, self.config.d_model).to(x.device)
         h = self.layers(self.embed(x) + pos[:t].to(x.dtype))
-        return self.head(h.mean(dim=1) if self.config.pool == "mean" else h[:, -1])
+        pooled = h.mean(dim=1) if self.config.pool == "mean" else h[:, -1]
+        return self.head(self.with_last_sample(pooled, x, self.config.last_sample))
