@@ -4,7 +4,7 @@ Each check is a plain function that raises :class:`AssertionError` with a messag
 plugin and what it got wrong, so it drops into any test runner::
 
     from dadyn.testing import check_aligner, check_encoder, check_probe, check_robot, check_scaler
-    # and check_executor for an executors plugin
+    # and check_executor for an executors plugin, check_row_set for a rows plugin
 
     def test_my_aligner_conforms() -> None:
         check_aligner(MyAligner)
@@ -15,7 +15,8 @@ plugin and what it got wrong, so it drops into any test runner::
 Each checks what its group's base class declares (:class:`~dadyn.models.aligner.Aligner`,
 :class:`~dadyn.models.encoder.Encoder`, :class:`~dadyn.models.probe.Probe`,
 :class:`~dadyn.robot.Robot`, :class:`~dadyn.data.scaler.Scaler`,
-:class:`~dadyn.execution.executor.Executor`), after the contract every
+:class:`~dadyn.execution.executor.Executor`, :class:`~dadyn.experiment.row_set.RowSet`), after
+the contract every
 plugin meets (``name``, a frozen ``Config`` that forbids unknown keys and round-trips,
 ``from_config``).
 
@@ -63,6 +64,7 @@ __all__ = [
     "check_executor",
     "check_probe",
     "check_robot",
+    "check_row_set",
     "check_scaler",
     "executor_job",
     "fit_aligner",
@@ -531,6 +533,43 @@ def check_probe(
     r2 = 1.0 - float(((pred - y_val) ** 2).sum() / ((y_val - y_val.mean(axis=0)) ** 2).sum())
     if not r2 > 0.5:
         raise _fail(cls, f"explains R² = {r2:.3g} of labels linear in the latents, expected > 0.5")
+
+
+def check_row_set(cls: type, config: PluginConfig | None = None) -> None:
+    """Check a row-set class against the row-set contract; raise AssertionError if broken.
+
+    Built by ``from_config(config)``, ``specs()`` must return a non-empty tuple of
+    :class:`~dadyn.experiment.rows.RowSpec` with distinct names, each a frozen dataclass
+    whose ``predicts`` names components of (vx, vy, wz) and whose ``learns`` is a bool; the
+    same specs on a second call.
+    """
+    import dataclasses
+
+    from dadyn.evaluate import COMPONENTS
+    from dadyn.experiment.row_set import RowSet
+    from dadyn.experiment.rows import RowSpec
+
+    check_contract(cls, RowSet)
+    cfg = check_config(cls, config)
+    specs = _build(cls, cfg, 0, {}).specs()
+    if not isinstance(specs, tuple) or not specs:
+        raise _fail(cls, f"specs() must return a non-empty tuple of RowSpec, got {specs!r}")
+    for spec in specs:
+        if not isinstance(spec, RowSpec):
+            raise _fail(cls, f"specs() gave a {type(spec).__name__}, not a RowSpec")
+        if not dataclasses.is_dataclass(spec) or not type(spec).__dataclass_params__.frozen:  # type: ignore[attr-defined]
+            raise _fail(cls, f"row {spec.name!r}: {type(spec).__name__} is not a frozen dataclass")
+        if not set(spec.predicts) <= set(COMPONENTS) or not spec.predicts:
+            raise _fail(
+                cls, f"row {spec.name!r}: predicts {spec.predicts!r}, not among {COMPONENTS}"
+            )
+        if not isinstance(spec.learns, bool):
+            raise _fail(cls, f"row {spec.name!r}: learns must be a bool, got {spec.learns!r}")
+    names = [s.name for s in specs]
+    if len(set(names)) != len(names):
+        raise _fail(cls, f"specs() names a row twice: {names}")
+    if _build(cls, cfg, 0, {}).specs() != specs:
+        raise _fail(cls, "specs() gave different rows on a second call")
 
 
 def check_robot(cls: type, config: PluginConfig | None = None, **kwargs: Any) -> None:

@@ -186,6 +186,13 @@ def _print_results(results: Results, run_dir: Path, title: str, score_against: s
     console.print(
         rich_table(results.table, title=f"{title}, target test recordings", yardstick=yardstick)
     )
+    counts, total = results.scored, results.scored.get("labels", 0)
+    if counts.get(yardstick, total) < total:
+        console.print(
+            f"scored against the {yardstick} on {counts[yardstick]} of {total} test recordings "
+            "(the others lack its columns)",
+            soft_wrap=True,
+        )
     others = [y for y in scored if y != yardstick]
     if others:
         console.print(

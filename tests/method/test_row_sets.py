@@ -20,6 +20,7 @@ from dadyn.experiment import (
     run_experiment,
 )
 from dadyn.registry import UnknownPluginError, registry
+from dadyn.testing import check_row_set
 
 
 @dataclass(frozen=True)
@@ -84,3 +85,42 @@ def test_two_sets_may_not_give_different_rows_one_name() -> None:
         pytest.raises(DadynError, match="row 'gyro' of set 'clash' differs"),
     ):
         resolve_rows("baselines,clash")
+
+
+@pytest.mark.parametrize("name", ["paper", "few-shot", "baselines", "all"])
+def test_the_built_in_sets_conform(name: str) -> None:
+    check_row_set(registry("rows").load(name))
+
+
+class TwiceRows(RowSet):
+    name = "twice"
+
+    def specs(self) -> tuple[RowSpec, ...]:
+        return (ZeroRow("zero", ("source",)), ZeroRow("zero", ("target",)))
+
+
+class EmptyRows(RowSet):
+    name = "empty"
+
+    def specs(self) -> tuple[RowSpec, ...]:
+        return ()
+
+
+class ListRows(RowSet):
+    name = "list"
+
+    def specs(self) -> tuple[RowSpec, ...]:
+        return [ZeroRow("zero", ("source",))]  # type: ignore[return-value]
+
+
+@pytest.mark.parametrize(
+    ("cls", "message"),
+    [
+        (TwiceRows, "names a row twice"),
+        (EmptyRows, "non-empty tuple of RowSpec"),
+        (ListRows, "non-empty tuple of RowSpec"),
+    ],
+)
+def test_a_broken_set_fails_the_check(cls, message: str) -> None:
+    with pytest.raises(AssertionError, match=message):
+        check_row_set(cls)

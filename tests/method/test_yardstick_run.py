@@ -108,3 +108,25 @@ def test_an_unknown_yardstick_is_refused(data_dirs, tmp_path: Path) -> None:
     res = runner.invoke(app, _args(data_dirs, tmp_path / "r", "--score-against", "camera"))
     assert res.exit_code == 1
     assert "unknown yardstick 'camera': score against one of labels, clean, truth" in res.stderr
+
+
+def test_truth_on_some_test_recordings_is_scored_on_those_and_said(
+    tmp_path: Path, toy_recordings
+) -> None:
+    dirs = _truth_dirs(tmp_path / "robots", toy_recordings)
+    path = dirs[1] / "test-001.parquet"
+    table = pd.read_parquet(path).drop(columns=["true_vx", "true_vy", "true_wz"])
+    table.to_parquet(path, index=False)
+    out = tmp_path / "run"
+    res = runner.invoke(app, _args(dirs, out, "--score-against", "truth"), env={"COLUMNS": "200"})
+    assert res.exit_code == 0, res.output
+    assert "scored against the truth on 1 of 2 test recordings" in res.stdout
+    payload = json.loads((out / "results.json").read_text())
+    assert payload["scored_recordings"] == {"labels": 2, "truth": 1}
+    per = pd.read_csv(out / "results_per_recording.csv").set_index(["model", "recording"])
+    assert np.isnan(per.loc[("ridge", "test-001"), "rmse_true_vx"])
+    table = pd.read_csv(out / "results.csv").set_index("model")
+    assert table.loc["ridge", "rmse_true_vx"] == pytest.approx(
+        per.loc[("ridge", "test-000"), "rmse_true_vx"]
+    )
+    assert "on 1 of 2 test recordings" in (out / "report.md").read_text()
