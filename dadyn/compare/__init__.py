@@ -17,7 +17,7 @@ analyses them. The package is in steps:
 - :mod:`dadyn.compare.selection`: label-free selection scores per cell (:mod:`dadyn.selection`)
   and their Spearman ρ against the true target error.
 
-From the cells' ``results.csv`` the comparison writes (:mod:`dadyn.report.compare`), into
+From the cells' ``results.csv`` the comparison writes (:mod:`dadyn.compare.outputs`), into
 ``<out>``:
 
 - ``compare.csv`` / ``compare.md`` / ``compare.json``: mean ± sample std (ddof = 1) over

@@ -13,11 +13,11 @@ from scipy import stats
 
 from dadyn.cli import app
 from dadyn.compare import FULL, CompareError, CompareGrid, cell_dir, plan
+from dadyn.compare.outputs import markdown_report, sensitivity_lines
 from dadyn.compare.presets import PRESETS, resolve_axes
 from dadyn.compare.sensitivity import SENSITIVITY_COLUMNS, sensitivity_table, t_interval
 from dadyn.evaluate import METRIC_COLUMNS
 from dadyn.experiment import MODELS, ZERO_SHOT
-from dadyn.report.compare import markdown_report, sensitivity_lines
 from tests.compare.toy import compare_args, runner, toy_grid
 
 

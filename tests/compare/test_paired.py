@@ -26,9 +26,9 @@ from dadyn.compare import (
     reference_aligner,
 )
 from dadyn.compare.analyse import DIVERGENCE_COLUMNS
+from dadyn.compare.outputs import json_payload, markdown_report
 from dadyn.evaluate import METRIC_COLUMNS
 from dadyn.experiment import MODELS
-from dadyn.report.compare import json_payload, markdown_report
 
 RECORDINGS = ("rec-a", "rec-b", "rec-c")
 

@@ -12,9 +12,9 @@ import pytest
 
 from dadyn.compare import CRITERION, FULL, ZERO_SHOT, Cell, best_combination, best_line
 from dadyn.compare.analyse import DIVERGENCE_COLUMNS
+from dadyn.compare.outputs import json_payload, markdown_report, plot
 from dadyn.evaluate import METRIC_COLUMNS
 from dadyn.experiment import ExperimentConfig
-from dadyn.report.compare import json_payload, markdown_report, plot
 
 
 def _table(std: float) -> pd.DataFrame:
@@ -78,9 +78,9 @@ def test_plot_is_png_and_svg() -> None:
 
 
 @pytest.mark.slow
-def test_report_module_imports_first() -> None:
-    """``dadyn.report.compare`` imports the analysis, whose package imports the report back:
-    it must import first in a fresh interpreter (the other order every test here takes)."""
-    code = "import dadyn.report.compare; from dadyn.compare import run_compare, best_line, plan"
+def test_outputs_module_imports_first() -> None:
+    """``dadyn.compare.outputs`` imports first in a fresh interpreter (the other order every
+    test here takes)."""
+    code = "import dadyn.compare.outputs; from dadyn.compare import run_compare, best_line, plan"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
