@@ -234,8 +234,8 @@ def _paired_table(result: CompareResult, yardstick: str) -> Table:
 
     from dadyn.compare import ZERO_SHOT
     from dadyn.compare.analyse import CONFIDENCE_PCT
-    from dadyn.evaluate import metric_name
     from dadyn.compare.outputs import paired_text
+    from dadyn.evaluate import metric_name
 
     rows = result.paired[result.paired["model"] == ZERO_SHOT]
     reference = str(rows["reference"].iloc[0])

@@ -21,6 +21,7 @@ from typing import Any, Literal
 import pandas as pd
 
 from dadyn.checkpoint import CHECKPOINT_DIR
+from dadyn.compare import outputs as report
 from dadyn.compare.analyse import (
     ZERO_SHOT,
     best_combination,
@@ -41,7 +42,6 @@ from dadyn.evaluate import check_yardstick, require_yardstick, yardsticks_of
 from dadyn.execution import DEFAULT_EXECUTOR, Executor, Tally, create_executor
 from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
 from dadyn.progress import NullReporter, Reporter
-from dadyn.compare import outputs as report
 from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES, is_complete, write_run
 
 CellStatus = Literal["skipped", "ran", "rerun", "failed"]
