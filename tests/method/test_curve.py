@@ -10,8 +10,16 @@ import pytest
 from typer.testing import CliRunner
 
 from dadyn.cli import app
+from dadyn.errors import DadynError
 from dadyn.experiment import SOURCE_ONLY, TARGET_ONLY, ExperimentConfig
-from dadyn.experiment.curve import CURVE_COLUMNS, METRICS, break_even, curve_summary, plan_curve
+from dadyn.experiment.curve import (
+    CURVE_COLUMNS,
+    METRICS,
+    break_even,
+    curve_summary,
+    plan_curve,
+    write_curve,
+)
 from tests.method.toy import toy_cli_args
 
 runner = CliRunner()
@@ -105,3 +113,25 @@ def test_dadyn_curve_refuses_a_budget_too_long_before_any_cell_trains(
     assert "a training label budget of 999 min (--target-minutes) is more than" in lines[0]
     assert "give at most" in lines[0]
     assert not (out / "cells").exists()
+
+
+def test_the_curve_ranks_by_the_chosen_yardstick(tmp_path: Path) -> None:
+    labels = _curve({(TARGET_ONLY, 1.0): [0.10], (SOURCE_ONLY, 1.0): [0.06],
+                     (TARGET_ONLY, 5.0): [0.061], (SOURCE_ONLY, 5.0): [0.06]})  # fmt: skip
+    truth = {(TARGET_ONLY, 1.0): 0.05, (SOURCE_ONLY, 1.0): 0.06, (TARGET_ONLY, 5.0): 0.2,
+             (SOURCE_ONLY, 5.0): 0.06}  # fmt: skip
+    curve = labels.assign(
+        **{
+            f"{m}_true_{c}": [truth[(r.model, r.minutes)] for r in labels.itertuples()]
+            for c in ("vx", "vy", "wz")
+            for m in ("rmse", "mae")
+        }
+    )
+    _, even = write_curve(curve, tmp_path / "labels", 1)
+    assert even["minutes"] == 5.0 and even["score_against"] == "labels"
+    _, even = write_curve(curve, tmp_path / "truth", 1, "truth")
+    assert even["minutes"] == 1.0 and even["best"] == pytest.approx(0.06)
+    assert "against the truth" in (tmp_path / "truth" / "curve.md").read_text()
+    assert "rmse_true_vx" in pd.read_csv(tmp_path / "truth" / "curve.csv").columns
+    with pytest.raises(DadynError, match="hold no score against the clean"):
+        write_curve(curve, tmp_path / "clean", 1, "clean")
