@@ -18,6 +18,7 @@ from dadyn.atomic import LOCK_FILE, output_lock
 from dadyn.cli import app
 from dadyn.cli.progress import RichReporter
 from dadyn.data.dataset import TransferDataset
+from dadyn.experiment.rows import SupervisedRow
 from dadyn.report.saved import REQUIRED_FILES
 from tests.method.conftest import toy_data, toy_recordings  # noqa: F401
 
@@ -233,7 +234,7 @@ def test_a_window_config_that_leaves_too_few_windows_is_refused_or_warned(
                              target_name="microcat")  # fmt: skip
 
     monkeypatch.setattr(dadyn.experiment, "load_dataset", load)
-    monkeypatch.setattr(dadyn.experiment, "run_experiment", _never_trains)
+    monkeypatch.setattr(SupervisedRow, "fit", _never_trains)
     res = _run(tmp_path / "run", "-o", "window.stride=100000")
     assert res.exit_code == 1
     assert res.stderr == (

@@ -13,7 +13,6 @@ from dadyn.cli.errors import CliError, Interrupted
 from dadyn.cli.progress import RichReporter
 
 if TYPE_CHECKING:
-    from dadyn.data.dataset import TransferDataset
     from dadyn.experiment import ExperimentConfig, Results
 
 ConfigOpt = Annotated[
@@ -92,33 +91,6 @@ def _start_over(folder: Path) -> None:
         remove_checkpoints(folder)
 
 
-MIN_TRAIN_WINDOWS = 16
-"""Fewer training windows of a robot than this are refused: no model learns from them."""
-
-
-def _check_windows(cfg: ExperimentConfig, data: TransferDataset) -> None:
-    """Refuse a window config that leaves a robot a handful of training windows
-    (``-o window.stride=100000`` leaves 4), and warn when it leaves less than one batch."""
-    batch = cfg.train.batch_size
-    for domain in (data.source, data.target):
-        n = len(domain.splits["train"])
-        what = (
-            f"window.stride={cfg.window.stride} with window.length={cfg.window.length} "
-            f"leaves {n} training windows of {domain.robot}"
-        )
-        if n < MIN_TRAIN_WINDOWS:
-            raise CliError(
-                f"{what}, fewer than {MIN_TRAIN_WINDOWS}; lower window.stride or "
-                "window.length, or give more training data"
-            )
-        if n < batch:
-            typer.echo(
-                f"warning: {what}, fewer than one batch (train.batch_size={batch}): each "
-                "epoch is one small step",
-                err=True,
-            )
-
-
 def _train(
     cfg: ExperimentConfig,
     run_dir: Path,
@@ -138,7 +110,6 @@ def _train(
     if resume:
         check_resumable(checkpoints, cfg.model_dump(mode="json"))
     data = load_dataset(cfg)
-    _check_windows(cfg, data)
     test = data.target.splits["test"]
     require_yardstick(
         ["labels", *test.references], score_against, what=f"{data.target.robot}'s test recordings"

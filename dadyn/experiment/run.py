@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import random
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,7 @@ import torch
 from dadyn.checkpoint import Checkpointer
 from dadyn.data.dataset import TransferDataset, build_dataset
 from dadyn.data.windows import WindowSet
+from dadyn.errors import DadynError
 from dadyn.evaluate import (
     average_over_recordings,
     evaluate_recordings,
@@ -162,6 +164,45 @@ def scaling_summary(config: ExperimentConfig, data: TransferDataset) -> dict[str
     }
 
 
+MIN_TRAIN_WINDOWS = 16
+"""Fewer training windows of a robot than this are refused: no model learns from them."""
+
+
+class SmallBatchWarning(UserWarning):
+    """A robot has fewer training windows than one batch: each epoch is one small step."""
+
+
+def check_windows(config: ExperimentConfig, data: TransferDataset) -> None:
+    """Refuse a window config that leaves a robot a handful of training windows
+    (``-o window.stride=100000`` leaves 4), and warn when it leaves less than one batch:
+    for every caller of :func:`run_experiment` (``run``, ``compare``, ``curve``, the API).
+
+    Raises
+    ------
+    DadynError
+        Fewer than :data:`MIN_TRAIN_WINDOWS` training windows of a robot, naming the keys.
+    """
+    batch = config.train.batch_size
+    for domain in (data.source, data.target):
+        n = len(domain.splits["train"])
+        what = (
+            f"window.stride={config.window.stride} with window.length={config.window.length} "
+            f"leaves {n} training windows of {domain.robot}"
+        )
+        if n < MIN_TRAIN_WINDOWS:
+            raise DadynError(
+                f"{what}, fewer than {MIN_TRAIN_WINDOWS}; lower window.stride or "
+                "window.length, or give more training data"
+            )
+        if n < batch:
+            warnings.warn(
+                f"{what}, fewer than one batch (train.batch_size={batch}): each epoch is one "
+                "small step",
+                SmallBatchWarning,
+                stacklevel=2,
+            )
+
+
 def describe_spec(spec: RowSpec) -> dict[str, Any]:
     """A row spec as JSON-ready data: its class, the components it estimates, its fields."""
     cls = type(spec)
@@ -295,6 +336,7 @@ def run_experiment(
             f"the dataset was scaled by {data.scaler!r} but the config names scaler "
             f"{config.scaler.name!r}: build it with load_dataset(config)"
         )
+    check_windows(config, data)
     data, budget = apply_label_budget(config, data)
     test = data.target.splits["test"]
     scales = label_scales(data)
