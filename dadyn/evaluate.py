@@ -27,8 +27,8 @@ YARDSTICKS: tuple[str, ...] = get_args(Yardstick)
 """The yardsticks, the paper's first."""
 
 _PREFIX: dict[str, str] = {"labels": "", "clean": "clean_", "truth": "true_"}
-_REFERENCE = {"clean": "clean", "truth": "truth"}
-"""A yardstick → its key in :attr:`WindowSet.references`."""
+"""A yardstick → its columns' prefix; ``clean`` and ``truth`` are also the keys of
+:attr:`WindowSet.references` (:data:`~dadyn.data.schema.REFERENCE_COLUMNS`)."""
 
 
 def check_yardstick(yardstick: str) -> str:
@@ -111,7 +111,7 @@ def component_metrics(y_true: np.ndarray, y_pred: np.ndarray, prefix: str = "") 
 
 
 def _references(test: WindowSet) -> list[str]:
-    return [y for y in YARDSTICKS if y != "labels" and _REFERENCE[y] in test.references]
+    return [y for y in YARDSTICKS if y != "labels" and y in test.references]
 
 
 def evaluate_recordings(
@@ -128,9 +128,7 @@ def evaluate_recordings(
         row: dict[str, object] = {"model": model, "recording": rid}
         row |= component_metrics(y, pred)
         for name in others:
-            row |= component_metrics(
-                windows.reference(_REFERENCE[name]).numpy(), pred, _PREFIX[name]
-            )
+            row |= component_metrics(windows.reference(name).numpy(), pred, _PREFIX[name])
         rows.append(row)
     if not rows:
         raise ValueError(f"{model}: the test recordings hold no labelled window")
@@ -166,7 +164,7 @@ def label_noise_floor(test: WindowSet) -> dict[str, dict[str, float]]:
     out: dict[str, dict[str, float]] = {}
     for name in _references(test):
         per = [
-            component_metrics(ws.reference(_REFERENCE[name]).numpy(), ws.y().numpy())
+            component_metrics(ws.reference(name).numpy(), ws.y().numpy())
             for ws in test.labelled().by_recording().values()
         ]
         out[name] = (
