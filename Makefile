@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.dadyn-installed
 
-.PHONY: install run test test-fast lint format bench
+.PHONY: install run test test-fast test-docs lint format bench
 
 # The CPU wheel goes first: the pin in pyproject.toml then admits nothing newer (no CUDA build).
 $(STAMP): pyproject.toml
@@ -29,6 +29,11 @@ test: install
 # Monte-Carlo checks). CI runs `make test`, which runs them all.
 test-fast: install
 	$(BIN)/pytest -q -m "not slow"
+
+# The docs tier alone: every bash, python and console block of README.md and docs/*.md, run
+# at tiny scale in a scratch folder (tests/docs); `make test` runs it too.
+test-docs: install
+	$(BIN)/pytest -q -m docs -s
 
 lint: install
 	$(BIN)/ruff check .

@@ -8,9 +8,10 @@ The cells are real ones: the built-in U-CAT → Micro-CAT pair on its simulated 
 the cache, which the first load fills), paper settings but ``--epochs`` epochs, aligners
 ``mmd`` and ``none`` × ``--seeds`` seeds. Each repeat runs the grid into a fresh folder with
 ``--executor local`` and with ``--executor ray`` (a local Ray instance of ``--workers`` CPUs,
-started and shut down as ``dadyn compare`` does), in alternating order, and times the
-``cells`` stage alone (from the reporter's events: after Ray is up, before the analysis). Per
-repeat:
+started and shut down as ``dadyn compare`` does; with ``--nodes N``, a cluster of N one-CPU
+nodes on this machine joined by address, as on a real cluster), in alternating order, and
+times the ``cells`` stage alone (from the reporter's events: after Ray is up, before the
+analysis). Per repeat:
 
 - overhead per cell = (ray wall − local wall) / cells,
 - relative to the mean cell time (each cell's own ``wall_time_s`` under the local executor),
@@ -23,10 +24,12 @@ and the medians over repeats are printed, with Ray's start-up and shut-down time
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import statistics
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -58,10 +61,15 @@ def _cells(epochs: int, seeds: int) -> list[Cell]:
     return plan(CompareGrid(base=base, aligners=("mmd", "none"), seeds=seeds))
 
 
-def _run(cells: list[Cell], out: Path, executor: str, workers: int) -> dict[str, float]:
+def _run(
+    cells: list[Cell], out: Path, executor: str, workers: int, address: str | None = None
+) -> dict[str, float]:
     clock = StageClock()
     started = time.perf_counter()
-    result = run_compare(cells, out, workers=workers, reporter=clock, executor=executor)
+    params = {"address": address} if executor == "ray" and address else None
+    result = run_compare(
+        cells, out, workers=workers, reporter=clock, executor=executor, executor_params=params
+    )
     total = time.perf_counter() - started
     if result.errors:
         raise SystemExit(f"{executor}: cells failed: {result.errors}")
@@ -80,15 +88,42 @@ def _identical(cells: list[Cell], one: Path, other: Path) -> bool:
     )
 
 
-def measure(epochs: int, seeds: int, workers: int, repeats: int) -> dict[str, Any]:
-    """Time the grid ``repeats`` times with each executor; per-repeat figures and medians."""
+@contextlib.contextmanager
+def _cluster(nodes: int) -> Iterator[str | None]:
+    """The address of a Ray cluster of ``nodes`` one-CPU nodes on this machine (a head and
+    ``nodes`` − 1 workers, ``ray.cluster_utils.Cluster``, workers at niceness 0 as a local
+    instance's); None for ``nodes`` 0: each Ray run starts its own local instance."""
+    if nodes == 0:
+        yield None
+        return
+    from ray.cluster_utils import Cluster
+
+    cluster = Cluster(
+        initialize_head=True,
+        head_node_args={"num_cpus": 1, "_system_config": {"worker_niceness": 0}},
+    )
+    try:
+        for _ in range(nodes - 1):
+            cluster.add_node(num_cpus=1)
+        cluster.wait_for_nodes()
+        yield cluster.address
+    finally:
+        cluster.shutdown()
+
+
+def measure(epochs: int, seeds: int, workers: int, repeats: int, nodes: int = 0) -> dict[str, Any]:
+    """Time the grid ``repeats`` times with each executor (Ray on a cluster of ``nodes``
+    nodes when not 0); per-repeat figures and medians."""
     cells = _cells(epochs, seeds)
     load_dataset(cells[0].config)
     rows, identical = [], []
-    with tempfile.TemporaryDirectory(prefix="dadyn-executor-bench-") as tmp:
+    with (
+        tempfile.TemporaryDirectory(prefix="dadyn-executor-bench-") as tmp,
+        _cluster(nodes) as address,
+    ):
         for k in range(repeats):
             order = ("local", "ray") if k % 2 == 0 else ("ray", "local")
-            got = {ex: _run(cells, Path(tmp) / f"{ex}-{k}", ex, workers) for ex in order}
+            got = {ex: _run(cells, Path(tmp) / f"{ex}-{k}", ex, workers, address) for ex in order}
             local, ray = got["local"], got["ray"]
             same = _identical(cells, Path(tmp) / f"local-{k}", Path(tmp) / f"ray-{k}")
             per_cell = (ray["cells"] - local["cells"]) / len(cells)
@@ -110,6 +145,7 @@ def measure(epochs: int, seeds: int, workers: int, repeats: int) -> dict[str, An
     return {
         "cells": len(cells),
         "workers": workers,
+        "nodes": nodes,
         "epochs": epochs,
         "identical_results": all(identical),
         "medians": medians,
@@ -122,8 +158,15 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=2, help="seeds per aligner (default 2)")
     parser.add_argument("--workers", type=int, default=2, help="cells at once (default 2)")
     parser.add_argument("--repeats", type=int, default=3, help="repeats (default 3)")
+    parser.add_argument(
+        "--nodes",
+        type=int,
+        default=0,
+        help="run Ray on a cluster of this many one-CPU nodes on this machine, joined by "
+        "address (default 0: a local Ray instance per run)",
+    )
     args = parser.parse_args()
-    summary = measure(args.epochs, args.seeds, args.workers, args.repeats)
+    summary = measure(args.epochs, args.seeds, args.workers, args.repeats, args.nodes)
     m = summary["medians"]
     print(json.dumps(summary, indent=2))
     print(

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -30,6 +31,7 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
     "exists_error",
+    "file_problem",
     "output_lock",
 ]
 
@@ -48,6 +50,28 @@ def _current_umask() -> int:
 
 
 _NEW_FILE_MODE = 0o666 & ~_current_umask()
+
+
+def file_problem(path: Path | str, what: str = "file") -> str | None:
+    """Why ``path`` cannot be read as a ``what`` (a recording, a sidecar), or ``None``.
+
+    A missing path, a folder, and anything that is not a regular file (a FIFO, which would
+    block the reader forever; a socket; a device) each get their own words and fix, checked
+    with ``stat`` before anything opens the path.
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except FileNotFoundError:
+        return "file not found"
+    except OSError as exc:
+        return f"cannot be read ({exc.strerror or exc}); check the path and its permissions"
+    if stat.S_ISDIR(mode):
+        return f"is a directory, not a file; give the {what} itself"
+    if not stat.S_ISREG(mode):
+        return f"is not a regular file (a pipe, socket or device); give the {what} as a file"
+    if not os.access(path, os.R_OK):
+        return "cannot be read (Permission denied); check its permissions"
+    return None
 
 
 def exists_error(*paths: Path | str) -> FileExistsError:
@@ -108,6 +132,16 @@ def _publish(tmp: Path, target: Path, *, force: bool) -> None:
         tmp.unlink()
 
 
+def _named(exc: OSError, target: Path, tmp: Path) -> OSError:
+    """``exc`` naming ``target``, where it names no file or the temporary one (a write that
+    fails for a full disk names nothing), so that the user reads which output failed."""
+    if isinstance(exc, FileExistsError) or exc.errno is None:
+        return exc
+    if exc.filename is not None and Path(exc.filename) != tmp:
+        return exc
+    return type(exc)(exc.errno, exc.strerror or str(exc), str(target))
+
+
 @contextlib.contextmanager
 def atomic_path(path: Path | str, *, force: bool = False) -> Iterator[Path]:
     """Give a temporary path to write to; it becomes ``path`` when the block succeeds.
@@ -144,20 +178,26 @@ def atomic_path(path: Path | str, *, force: bool = False) -> Iterator[Path]:
     directory = target.parent
     if not directory.is_dir():
         raise FileNotFoundError(f"directory {directory} does not exist (writing {target})")
-    fd, name = tempfile.mkstemp(
-        dir=directory, prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}"
-    )
+    try:
+        fd, name = tempfile.mkstemp(
+            dir=directory, prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}"
+        )
+    except OSError as exc:
+        raise _named(exc, target, Path(exc.filename or target)) from exc
     os.close(fd)
     tmp = Path(name)
     try:
-        yield tmp
-        if not tmp.exists():
-            raise FileNotFoundError(f"the writer removed the temporary file {tmp}")
-        keep_mode = force and target.exists()
-        os.chmod(tmp, target.stat().st_mode & 0o7777 if keep_mode else _NEW_FILE_MODE)
-        _fsync_file(tmp)
-        _publish(tmp, target, force=force)
-        _fsync_dir(directory)
+        try:
+            yield tmp
+            if not tmp.exists():
+                raise FileNotFoundError(f"the writer removed the temporary file {tmp}")
+            keep_mode = force and target.exists()
+            os.chmod(tmp, target.stat().st_mode & 0o7777 if keep_mode else _NEW_FILE_MODE)
+            _fsync_file(tmp)
+            _publish(tmp, target, force=force)
+            _fsync_dir(directory)
+        except OSError as exc:
+            raise _named(exc, target, tmp) from exc
     finally:
         tmp.unlink(missing_ok=True)
 

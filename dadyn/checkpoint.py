@@ -215,12 +215,20 @@ class StageCheckpoint:
         modules: dict[str, nn.Module],
         optimizer: torch.optim.Optimizer,
         generator: torch.Generator,
+        *,
+        epochs: int | None = None,
     ) -> Resumed | None:
-        """Bind the stage's state and restore it from the file; ``None`` when there is none."""
+        """Bind the stage's state and restore it from the file; ``None`` when there is none.
+
+        ``epochs`` is the stage's configured length: a checkpoint past it, or whose history
+        does not hold one value a term for each epoch done, is refused (a
+        :class:`CheckpointError` naming the file).
+        """
         self._modules, self._optimizer, self._generator = modules, optimizer, generator
         if not self.path.is_file():
             return None
         state = self._read()
+        self._check_progress(state, epochs)
         try:
             for name, module in modules.items():
                 module.load_state_dict(state["modules"][name])
@@ -273,6 +281,26 @@ class StageCheckpoint:
         if state.get("stage") != self.stage:
             raise self._unusable(f"belongs to stage {state.get('stage')!r}")
         return state
+
+    def _check_progress(self, state: dict[str, Any], epochs: int | None) -> None:
+        """Refuse an epoch count that is not a count, is past ``epochs``, or disagrees with
+        the saved history's length."""
+        epoch, history = state.get("epoch"), state.get("history")
+        if isinstance(epoch, bool) or not isinstance(epoch, int) or epoch < 0:
+            raise self._unusable(f"holds epoch {epoch!r}, not a count of epochs")
+        if epochs is not None and epoch > epochs:
+            raise self._unusable(
+                f"says {epoch} epochs are done, past the {epochs} the stage is configured to train"
+            )
+        if not isinstance(history, dict) or not all(isinstance(v, list) for v in history.values()):
+            raise self._unusable("holds no per-epoch history")
+        lengths = {name: len(v) for name, v in history.items()}
+        longest = max(lengths.values(), default=0)
+        if longest != epoch:
+            name = max(lengths, key=lengths.__getitem__) if lengths else "any term"
+            raise self._unusable(
+                f"says {epoch} epochs are done, its history holds {longest} (of {name!r})"
+            )
 
     def _unusable(self, why: str) -> CheckpointError:
         return CheckpointError(

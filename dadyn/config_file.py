@@ -100,9 +100,11 @@ def experiment_config_data(
     overrides: Sequence[str] = (),
     *,
     cache_dir: Path | None = None,
+    preset: str | None = None,
 ) -> dict[str, Any]:
-    """An experiment config as a mapping, not yet validated: the defaults, laid over by the
-    config ``file``, then the command's ``flags``, then the ``-o key=value`` overrides.
+    """An experiment config as a mapping, not yet validated: the defaults (the paper's, or
+    those of the ``preset``, :mod:`dadyn.preset`), laid over by the config ``file``, then the
+    command's ``flags``, then the ``-o key=value`` overrides.
 
     ``flags`` maps dotted keys (``"train.epochs"``) to the flag's value, ``None`` for a flag
     that was not given. ``dadyn run`` validates the mapping (:func:`experiment_config`);
@@ -115,9 +117,11 @@ def experiment_config_data(
     given = apply_overrides(read_config_file(file) if file else {}, _flag_items(flags))
     given = apply_overrides(given, list(overrides))
     defaults = ExperimentConfig().model_dump(mode="json")
-    data = deep_merge(defaults, given)
-    for key in _renamed_without_params(defaults, given):
-        data[key] = {**data[key], "params": {}}
+    if preset is not None:
+        from dadyn.preset import preset_settings
+
+        defaults = _laid_over(defaults, preset_settings(preset))
+    data = _laid_over(defaults, given)
     if cache_dir is not None:
         _set_cache_dir(data, cache_dir)
     return data
@@ -129,15 +133,25 @@ def _set_cache_dir(data: dict[str, Any], cache_dir: Path) -> None:
     robots = registry("robots")
     for key in ("source", "target"):
         comp = data.get(key)
-        if not isinstance(comp, dict) or comp.get("name") not in robots.names():
+        twin = isinstance(comp, dict) and str(comp.get("name", "")).startswith("twin:")
+        if not isinstance(comp, dict) or (comp.get("name") not in robots.names() and not twin):
             continue
         params = comp.setdefault("params", {})
-        if "cache_dir" in robots.load(comp["name"]).Config.model_fields:
+        if twin or "cache_dir" in robots.load(comp["name"]).Config.model_fields:
             params.setdefault("cache_dir", str(cache_dir))
 
 
 def _flag_items(flags: Mapping[str, object]) -> list[str]:
     return [f"{k}={v}" for k, v in flags.items() if v is not None]
+
+
+def _laid_over(defaults: dict[str, Any], given: dict[str, Any]) -> dict[str, Any]:
+    """``given`` merged over ``defaults``; a component renamed without params starts from
+    the new plugin's own defaults."""
+    data = deep_merge(defaults, given)
+    for key in _renamed_without_params(defaults, given):
+        data[key] = {**data[key], "params": {}}
+    return data
 
 
 def _renamed_without_params(defaults: dict[str, Any], given: dict[str, Any]) -> list[str]:
@@ -161,6 +175,7 @@ def experiment_config(
     overrides: Sequence[str] = (),
     *,
     cache_dir: Path | None = None,
+    preset: str | None = None,
 ) -> ExperimentConfig:
     """The experiment config of :func:`experiment_config_data`, validated and resolved once
     (:func:`dadyn.experiment.resolve_config`: every plugin's parameters checked, defaults in).
@@ -170,9 +185,9 @@ def experiment_config(
     ConfigFileError
         A file or override that cannot be read, or a config that does not validate.
     PluginError
-        An unknown plugin, or parameters its ``Config`` refuses.
+        An unknown plugin or preset, or parameters its ``Config`` refuses.
     """
     from dadyn.experiment import ExperimentConfig, resolve_config
 
-    data = experiment_config_data(file, flags, overrides, cache_dir=cache_dir)
+    data = experiment_config_data(file, flags, overrides, cache_dir=cache_dir, preset=preset)
     return resolve_config(build_model(ExperimentConfig, data, "invalid experiment config"))

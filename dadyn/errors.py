@@ -22,6 +22,7 @@ from pydantic import BaseModel, ValidationError
 __all__ = [
     "DadynError",
     "Issue",
+    "Notice",
     "format_loc",
     "validation_issues",
     "validation_message",
@@ -63,6 +64,12 @@ class Issue:
         if place:
             return f"{self.source}: {', '.join(place)}: {self.message}"
         return f"{self.source}: {self.message}"
+
+
+class Notice(UserWarning):
+    """Something a user should know that is no problem (a dataset simulated on first use):
+    a warning category, so that it goes wherever the caller's warnings go; the command line
+    prints it as one ``note: <message>`` line."""
 
 
 class DadynError(ValueError):
@@ -180,7 +187,10 @@ def validation_issues(
 def validation_message(
     exc: ValidationError, what: str, model: type[BaseModel] | None = None, *, prefix: str = ""
 ) -> str:
-    """``what`` followed by one indented ``<key path>: <message>`` line per pydantic error,
-    for inputs that no file locates (a merged config, a plugin's parameters)."""
+    """``what`` and its errors, for inputs that no file locates (a merged config, a plugin's
+    parameters): one line ``<what>: <key path>: <message>`` for a single error, else ``what``
+    followed by one indented ``<key path>: <message>`` line per error."""
     lines = [f"{i.where}: {i.message}" for i in validation_issues(exc, what, model, prefix=prefix)]
+    if len(lines) == 1:
+        return f"{what}: {lines[0]}"
     return f"{what}:\n  " + "\n  ".join(lines)

@@ -6,6 +6,11 @@ a perfect camera would give, ``clean_*``) and ``truth`` (the true velocity, ``tr
 label columns are ``rmse_vx``, ``mae_vx``, ...; the others carry the yardstick's prefix
 (``rmse_clean_vx``, ``rmse_true_vx``). Every yardstick is scored on the same windows, the
 labelled ones, so that their differences are the labels' part of an error.
+
+A row that gives a predictive standard deviation is also scored on its intervals, against
+every yardstick: the Gaussian NLL (``nll_vx``, ``nll_true_vx``, ...) and the empirical
+coverage of its central 50, 90 and 95 % Gaussian intervals (``cover90_vx``, ...,
+:func:`interval_columns`); a row without one leaves those columns NaN.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from typing import Literal, get_args
 
 import numpy as np
 import pandas as pd
+from scipy.stats import norm
 from sklearn.metrics import mean_absolute_error, root_mean_squared_error
 
 from dadyn.data.windows import WindowSet
@@ -55,6 +61,74 @@ METRIC_COLUMNS: list[str] = metric_columns("labels")
 """The columns scored against the labels."""
 ALL_METRIC_COLUMNS: list[str] = [c for y in YARDSTICKS for c in metric_columns(y)]
 """Every yardstick's columns, the labels' first."""
+
+
+INTERVAL_LEVELS: tuple[float, ...] = (0.5, 0.9, 0.95)
+"""The central interval levels whose empirical coverage is scored."""
+
+
+def _cover(level: float) -> str:
+    return f"cover{round(level * 100):d}"
+
+
+def interval_columns(yardstick: str = "labels") -> list[str]:
+    """The NLL and interval-coverage columns of one yardstick, per component."""
+    prefix = _PREFIX[check_yardstick(yardstick)]
+    names = ["nll", *(_cover(p) for p in INTERVAL_LEVELS)]
+    return [f"{m}_{prefix}{c}" for c in COMPONENTS for m in names]
+
+
+ALL_INTERVAL_COLUMNS: list[str] = [c for y in YARDSTICKS for c in interval_columns(y)]
+"""Every yardstick's interval columns, the labels' first."""
+
+
+def present_interval_columns(frame: pd.DataFrame) -> list[str]:
+    """The interval columns ``frame`` holds, in :data:`ALL_INTERVAL_COLUMNS` order."""
+    return [c for c in ALL_INTERVAL_COLUMNS if c in frame.columns]
+
+
+def check_std(std: np.ndarray, what: str) -> np.ndarray:
+    """``std`` if every value it gives is finite and positive (a component left NaN
+    everywhere is one the row gives no variance for); else a one-line error naming ``what``.
+
+    Raises
+    ------
+    DadynError
+        Some standard deviation is zero, negative, infinite, or NaN beside finite values.
+    """
+    std = np.asarray(std, dtype=np.float64)
+    for j, c in enumerate(COMPONENTS):
+        col = std[:, j]
+        if np.isnan(col).all():
+            continue
+        bad = ~(np.isfinite(col) & (col > 0))
+        if bad.any():
+            raise DadynError(
+                f"{what}: std_{c} has {int(bad.sum())} of {len(col)} values that are not finite "
+                f"and positive (first {col[bad][0]!r}); a variance must be finite and positive"
+            )
+    return std
+
+
+def component_intervals(
+    y_true: np.ndarray, y_pred: np.ndarray, std: np.ndarray | None, prefix: str = ""
+) -> dict[str, float]:
+    """Gaussian NLL (mean per window, nats) and the fraction of windows inside each central
+    interval ``y_pred ± z_{(1+p)/2} std`` per component, over the rows where the reference is
+    known; all NaN without ``std`` or where ``std`` is NaN."""
+    out: dict[str, float] = {}
+    for j, c in enumerate(COMPONENTS):
+        ok = np.isfinite(y_true[:, j])
+        names = [f"nll_{prefix}{c}", *(f"{_cover(p)}_{prefix}{c}" for p in INTERVAL_LEVELS)]
+        if std is None or not ok.any() or np.isnan(std[:, j]).all():
+            out |= dict.fromkeys(names, float("nan"))
+            continue
+        err = y_true[ok, j].astype(np.float64) - y_pred[ok, j]
+        sd = std[ok, j].astype(np.float64)
+        out[names[0]] = float(-norm.logpdf(err, scale=sd).mean())
+        for name, p in zip(names[1:], INTERVAL_LEVELS, strict=True):
+            out[name] = float(np.mean(np.abs(err) <= norm.ppf(0.5 + p / 2) * sd))
+    return out
 
 
 def present_metric_columns(frame: pd.DataFrame) -> list[str]:
@@ -115,20 +189,29 @@ def _references(test: WindowSet) -> list[str]:
 
 
 def evaluate_recordings(
-    model: str, predict: Callable[[WindowSet], np.ndarray], test: WindowSet
+    model: str,
+    predict: Callable[[WindowSet], np.ndarray],
+    test: WindowSet,
+    predict_std: Callable[[WindowSet], np.ndarray] | None = None,
 ) -> pd.DataFrame:
     """One row of metrics per test recording for ``model`` (labelled windows only), against
     the labels and against every other yardstick the test set carries (NaN on a recording
-    that lacks it)."""
+    that lacks it); with ``predict_std`` its interval columns too (:func:`check_std`)."""
     rows = []
     others = _references(test)
     for rid, windows in test.labelled().by_recording().items():
         y = windows.y().numpy()
         pred = predict(windows)
+        std = None if predict_std is None else check_std(predict_std(windows), model)
         row: dict[str, object] = {"model": model, "recording": rid}
         row |= component_metrics(y, pred)
         for name in others:
             row |= component_metrics(windows.reference(name).numpy(), pred, _PREFIX[name])
+        if std is not None:
+            row |= component_intervals(y, pred, std)
+            for name in others:
+                ref = windows.reference(name).numpy()
+                row |= component_intervals(ref, pred, std, _PREFIX[name])
         rows.append(row)
     if not rows:
         raise ValueError(f"{model}: the test recordings hold no labelled window")
@@ -150,7 +233,9 @@ def average_over_recordings(
 ) -> pd.DataFrame:
     """The mean of each metric over recordings, per model, in first-seen model order; a
     recording without a yardstick's score is left out of that yardstick's mean."""
-    columns = list(columns) if columns is not None else present_metric_columns(per_recording)
+    if columns is None:
+        columns = present_metric_columns(per_recording) + present_interval_columns(per_recording)
+    columns = list(columns)
     order = list(dict.fromkeys(per_recording["model"]))
     mean = per_recording.groupby("model", sort=False)[columns].mean()
     return mean.loc[order].reset_index()

@@ -2,8 +2,10 @@
 usable wherever a robot plugin name is (``dadyn run --source ./labs/bigbot``).
 
 ``robot.toml`` holds the :class:`~dadyn.robot.RobotDescriptor` fields (``name`` defaults to
-the folder's name) and, optionally, a ``[features]`` table that gives the recordings canonical
-columns they lack, so that two robots with different fin layouts can share one feature set::
+the folder's name), optionally a ``[hydrodynamics]`` table of figures for the robot's
+simulated twin (:mod:`dadyn.sim.derive`) and, optionally, a ``[features]`` table that gives the
+recordings canonical columns they lack, so that two robots with different fin layouts can share
+one feature set::
 
     [features]
     fin3_amp = 0.0            # a constant
@@ -32,6 +34,7 @@ from dadyn.data.recording import Recording
 from dadyn.data.schema import FIN_FREQ_COLUMN, column_role, known_columns, parse_fin_column
 from dadyn.data.validate import RecordingError, validate_table
 from dadyn.errors import DadynError, Issue, validation_issues, validation_message
+from dadyn.names import name_issue
 from dadyn.plugin import PluginConfig
 from dadyn.registry import PluginConfigError, PluginError, registry
 from dadyn.robot import Robot, RobotDescriptor
@@ -48,6 +51,7 @@ __all__ = [
     "descriptor_to_toml",
     "folder_robot",
     "is_robot_path",
+    "load_hydrodynamics",
     "load_robot_file",
     "resolve_robot",
     "robot_label",
@@ -55,6 +59,8 @@ __all__ = [
 ]
 
 ROBOT_FILE = "robot.toml"
+TWIN_PREFIX = "twin:"
+"""``twin:REF`` names the simulated twin of the robot ``REF`` (:mod:`dadyn.sim.twin`)."""
 Features = dict[str, float | str]
 
 
@@ -109,7 +115,13 @@ def load_robot_file(path: Path | str) -> tuple[RobotDescriptor, Features]:
     except tomllib.TOMLDecodeError as exc:
         raise FolderRobotError([Issue(source, None, f"not valid TOML: {exc}")]) from exc
     features, issues = _features(data.pop("features", {}), source)
+    if not isinstance(data.pop("hydrodynamics", {}), dict):
+        issues.append(Issue(source, "hydrodynamics", "must be a table of figure = value"))
+    where = "name" if "name" in data else "name (the folder's; robot.toml sets none)"
     data.setdefault("name", path.parent.resolve().name)
+    name = data["name"]
+    unsafe = name_issue("robot name", name, source, where) if isinstance(name, str) else None
+    issues = issues if unsafe is None else [unsafe, *issues]
     try:
         descriptor = RobotDescriptor.model_validate(data)
     except ValidationError as exc:
@@ -118,6 +130,15 @@ def load_robot_file(path: Path | str) -> tuple[RobotDescriptor, Features]:
     if issues:
         raise FolderRobotError(issues)
     return descriptor, features
+
+
+def load_hydrodynamics(path: Path | str) -> dict[str, Any]:
+    """The ``[hydrodynamics]`` table of a ``robot.toml`` (empty if absent): figures that
+    override the ones its twin's rules derive (:mod:`dadyn.sim.derive`, which checks them).
+    Call after :func:`load_robot_file` has accepted the file."""
+    data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    table = data.get("hydrodynamics", {})
+    return dict(table) if isinstance(table, dict) else {}
 
 
 def _toml_value(value: Any) -> str:
@@ -281,9 +302,23 @@ def is_robot_path(ref: str) -> bool:
     a folder exists and no installed plugin has that name, or when it has ``robot.toml`` and
     neither does any plugin (see :func:`resolve_robot` for the clash).
     """
+    if ref.startswith(TWIN_PREFIX):
+        return False
     if os.sep in ref or "/" in ref or (os.altsep and os.altsep in ref) or ref.startswith("."):
         return True
     return Path(ref).is_dir() and ref not in registry("robots").names()
+
+
+def _twin(ref: str, params: Mapping[str, Any] | None, loc: str = "robot") -> Robot:
+    """The simulated twin ``twin:REF`` (:mod:`dadyn.sim.twin`) with its parameters validated."""
+    from dadyn.sim.twin import TwinConfig, TwinRobot
+
+    try:
+        config = TwinConfig.model_validate(dict(params or {}))
+    except ValidationError as exc:
+        what = f"invalid parameters for the twin {ref!r}"
+        raise PluginConfigError(validation_message(exc, what, prefix=f"{loc}.params")) from exc
+    return TwinRobot(config, ref=ref)
 
 
 def _clash(ref: str) -> None:
@@ -299,12 +334,14 @@ def _clash(ref: str) -> None:
 
 
 def resolve_robot(ref: str, params: Mapping[str, Any] | None = None) -> Robot:
-    """The robot a reference names: a data-folder robot for a path, else a plugin.
+    """The robot a reference names: a robot's simulated twin for ``twin:REF``, a data-folder
+    robot for a path, else a plugin.
 
     Parameters
     ----------
     ref
-        A plugin name (``ucat``) or a robot folder (``./labs/bigbot``, ``labs/bigbot``).
+        A plugin name (``ucat``), a robot folder (``./labs/bigbot``, ``labs/bigbot``) or the
+        twin of either (``twin:microcat``, ``twin:./labs/bigbot``; :mod:`dadyn.sim.twin`).
     params
         The robot's parameters (validated against its ``Config``).
 
@@ -315,7 +352,11 @@ def resolve_robot(ref: str, params: Mapping[str, Any] | None = None) -> Robot:
         name is both a plugin and a robot folder.
     PluginError
         As :meth:`dadyn.registry.Registry.create` for a plugin name.
+    TwinError
+        A twin whose descriptor or ``[hydrodynamics]`` the rules refuse.
     """
+    if ref.startswith(TWIN_PREFIX):
+        return _twin(ref, params)
     _clash(ref)
     if is_robot_path(ref):
         config = validate_robot_params(ref, params)
@@ -332,6 +373,8 @@ def validate_robot_params(
     The drop-in for ``registry("robots").validate_params(ref, params, loc=loc)`` that
     accepts robot folders: errors are located as ``<loc>.params.<field>``.
     """
+    if ref.startswith(TWIN_PREFIX):
+        return _twin(ref, params, loc).config  # type: ignore[attr-defined, no-any-return]
     _clash(ref)
     if not is_robot_path(ref):
         return registry("robots").validate_params(ref, params, loc=loc)
@@ -346,7 +389,10 @@ def validate_robot_params(
 
 def robot_label(ref: str, robot: Robot | None = None) -> str:
     """A robot's display name: a plugin's name (its descriptor's where its parameters rename
-    it ``<name>@...``, as a scaled copy ``ucat@0.5``), or a folder robot's descriptor name."""
+    it ``<name>@...``, as a scaled copy ``ucat@0.5``), or a folder robot's or twin's
+    descriptor name (``microcat-twin``)."""
+    if ref.startswith(TWIN_PREFIX):
+        return (robot or _twin(ref, None)).descriptor().name
     if isinstance(robot, FolderRobot):
         return robot.descriptor().name
     if robot is None and is_robot_path(ref):

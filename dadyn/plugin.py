@@ -13,11 +13,16 @@ from typing import Any, ClassVar, Self
 
 from pydantic import BaseModel, ConfigDict
 
+CONFIG_RULES = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+"""The one rule of every config model (plugins' ``Config``, the experiment, training, windows,
+robot descriptors, simulator settings): immutable, unknown keys are errors, and every float is
+finite (``inf`` and ``nan`` are refused like any other bad value, located by key path)."""
+
 
 class PluginConfig(BaseModel):
-    """Base of every plugin's ``Config``: immutable, and unknown keys are errors."""
+    """Base of every plugin's ``Config``: :data:`CONFIG_RULES`."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = CONFIG_RULES
 
 
 class Plugin(metaclass=ABCMeta):

@@ -32,12 +32,14 @@ GROUPS: dict[str, tuple[str, str]] = {
     "scalers": ("dadyn.scalers", "dadyn.data.scaler:Scaler"),
     "executors": ("dadyn.executors", "dadyn.execution.executor:Executor"),
     "rows": ("dadyn.rows", "dadyn.experiment.row_set:RowSet"),
+    "presets": ("dadyn.presets", "dadyn.preset:Preset"),
+    "formats": ("dadyn.formats", "dadyn.importers.format:InputFormat"),
 }
 """Registry name → (entry-point group, interface every plugin of the group derives from)."""
 
 
-class PluginError(Exception):
-    """Base of the registry's errors."""
+class PluginError(DadynError):
+    """Base of the registry's errors: an unknown, clashing, broken or misconfigured plugin."""
 
 
 class UnknownPluginError(PluginError, KeyError):
@@ -55,7 +57,7 @@ class PluginLoadError(PluginError):
     """A plugin failed to import or breaks the plugin contract."""
 
 
-class PluginConfigError(PluginError, DadynError):
+class PluginConfigError(PluginError):
     """A plugin's parameters do not validate against its ``Config``."""
 
 
@@ -301,23 +303,18 @@ class Registry:
         return statuses
 
 
-robots = Registry("robots")
-encoders = Registry("encoders")
-aligners = Registry("aligners")
-probes = Registry("probes")
-scalers = Registry("scalers")
-executors = Registry("executors")
-rows = Registry("rows")
+REGISTRIES: dict[str, Registry] = {kind: Registry(kind) for kind in GROUPS}
+"""One registry a group, by registry name."""
 
-REGISTRIES: dict[str, Registry] = {
-    "robots": robots,
-    "encoders": encoders,
-    "aligners": aligners,
-    "probes": probes,
-    "scalers": scalers,
-    "executors": executors,
-    "rows": rows,
-}
+robots = REGISTRIES["robots"]
+encoders = REGISTRIES["encoders"]
+aligners = REGISTRIES["aligners"]
+probes = REGISTRIES["probes"]
+scalers = REGISTRIES["scalers"]
+executors = REGISTRIES["executors"]
+rows = REGISTRIES["rows"]
+presets = REGISTRIES["presets"]
+formats = REGISTRIES["formats"]
 
 
 def registry(kind: str) -> Registry:

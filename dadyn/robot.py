@@ -11,9 +11,10 @@ from abc import abstractmethod
 from typing import TYPE_CHECKING, Annotated, Literal, Self
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, Field, model_validator
 
-from dadyn.plugin import Plugin
+from dadyn.errors import DadynError
+from dadyn.plugin import CONFIG_RULES, Plugin
 
 if TYPE_CHECKING:
     from dadyn.data.recording import Recording
@@ -43,7 +44,7 @@ Range = Annotated[tuple[float, float], AfterValidator(_ordered)]
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = CONFIG_RULES
 
 
 class FinSpec(_Frozen):
@@ -211,6 +212,34 @@ class Robot(Plugin):
 
         Where they come from (a folder, a simulator and its cache) is the plugin's own
         config, so the core asks for them with no arguments."""
+
+
+class MissingRobotParameter(DadynError):
+    """A robot's recordings need a parameter its config leaves unset (``data_dir``).
+
+    A plugin raises it from :meth:`Robot.recordings`, which does not know the robot's role;
+    :func:`recordings_as` names the key where the run sets it (``source.params.data_dir``).
+    """
+
+    def __init__(self, robot: str, param: str, why: str, role: str | None = None) -> None:
+        self.robot, self.param, self.why, self.role = robot, param, why, role
+        if role is None:
+            where = f"source.params.{param} or target.params.{param}"
+        else:
+            where = f"{role}.params.{param} (-o {role}.params.{param}=...)"
+        super().__init__(f"robot {robot!r} {why}: set {where}")
+
+    def __reduce__(self) -> tuple[type, tuple[str, str, str, str | None]]:
+        return type(self), (self.robot, self.param, self.why, self.role)
+
+
+def recordings_as(robot: Robot, role: str) -> list[Recording]:
+    """``robot.recordings()`` for the run's ``role`` (source or target): a missing parameter
+    is named by its key there."""
+    try:
+        return robot.recordings()
+    except MissingRobotParameter as exc:
+        raise MissingRobotParameter(exc.robot, exc.param, exc.why, role) from None
 
 
 def deg(x: float) -> float:

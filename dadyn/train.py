@@ -14,22 +14,24 @@ from typing import Any
 
 import numpy as np
 import torch
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
 from torch import nn
 from torch.nn import functional as F
 
 from dadyn.checkpoint import Resumed, StageCheckpoint
 from dadyn.data.batches import PairedBatches
 from dadyn.data.windows import WindowSet
+from dadyn.errors import DadynError
 from dadyn.models.aligner import Aligner
 from dadyn.models.autoencoder import Autoencoder
+from dadyn.plugin import CONFIG_RULES
 from dadyn.progress import NullReporter, Reporter
 
 
 class TrainConfig(BaseModel):
     """Optimisation settings (the paper's by default)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = CONFIG_RULES
 
     epochs: int = Field(default=50, gt=0)
     batch_size: int = Field(default=256, gt=1)
@@ -43,8 +45,9 @@ class TrainConfig(BaseModel):
     )
 
 
-class TrainingDivergedError(RuntimeError):
-    """A loss term became NaN or infinite."""
+class TrainingDivergedError(DadynError, RuntimeError):
+    """A loss term became NaN or infinite (a learning rate or loss weight too large for the
+    data, most often): a failed run, reported in one line."""
 
 
 @dataclass
@@ -87,11 +90,13 @@ def _resume(
     opt: torch.optim.Optimizer,
     gen: torch.Generator,
     history: History,
+    epochs: int,
 ) -> Resumed | None:
-    """Restore a stage from its checkpoint (its history into ``history``); None: none."""
+    """Restore a stage of ``epochs`` epochs from its checkpoint (its history into
+    ``history``); None: none."""
     if checkpoint is None:
         return None
-    saved = checkpoint.begin(modules, opt, gen)
+    saved = checkpoint.begin(modules, opt, gen, epochs=epochs)
     if saved is not None:
         history.losses = saved.history
     return saved
@@ -191,7 +196,9 @@ def train_autoencoder(
     steps = math.ceil(max(len(source), len(target)) / half)
     total = config.epochs * steps
     history = History()
-    saved = _resume(checkpoint, {"model": model, "aligner": aligner}, opt, gen, history)
+    saved = _resume(
+        checkpoint, {"model": model, "aligner": aligner}, opt, gen, history, config.epochs
+    )
     first = _start(reporter, stage, config.epochs, history, saved)
     model.train()
     aligner.train()
@@ -288,6 +295,49 @@ def weighted_mse(pred: torch.Tensor, target: torch.Tensor, weight: torch.Tensor)
     return (per_window * weight).sum() / weight.sum()
 
 
+def _gather(
+    sets: list[WindowSet],
+    owner: torch.Tensor,
+    local: torch.Tensor,
+    scales: list[torch.Tensor],
+    set_weights: list[float] | None,
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor | None, torch.Tensor]:
+    """One batch of :func:`train_regressor`: windows, divided labels, loss weights (None
+    without ``set_weights``) and each window's robot, from the sets' local indices."""
+    xs, ys, ws, ds = [], [], [], []
+    for k, s in enumerate(sets):
+        sel = local[owner == k]
+        if len(sel):
+            xs.append(s.x(sel))
+            ys.append(s.y(sel) / scales[k])
+            ds.append(torch.full((len(sel),), s.domain, dtype=torch.long))
+            if set_weights is not None:
+                ws.append(torch.full((len(sel),), float(set_weights[k])))
+    return torch.cat(xs), torch.cat(ys), torch.cat(ws) if ws else None, torch.cat(ds)
+
+
+def regression_loss(
+    model: nn.Module,
+    x: torch.Tensor,
+    goal: torch.Tensor,
+    weight: torch.Tensor | None,
+    *,
+    progress: float,
+    domain: torch.Tensor,
+    generator: torch.Generator | None = None,
+) -> torch.Tensor:
+    """A batch's training loss: the model's own ``training_loss`` where it has one (e.g. the
+    ensemble's MSE-then-Gaussian-NLL, :mod:`dadyn.models.ensemble`), else the (weighted) MSE
+    of its output; ``progress`` is the epoch's fraction of training, ``domain`` each window's
+    robot (0 source, 1 target), ``generator`` what the model draws its randomness from (the
+    loop's, saved with its checkpoints, so that a resumed stage draws what it would have)."""
+    custom = getattr(model, "training_loss", None)
+    if custom is not None:
+        return custom(x, goal, progress=progress, weight=weight, domain=domain, generator=generator)
+    pred = model(x)
+    return weighted_mse(pred, goal, weight) if weight is not None else F.mse_loss(pred, goal)
+
+
 @torch.no_grad()
 def _val_mse(
     model: nn.Module, scaler: LabelScaler, val: list[WindowSet], scales: list[torch.Tensor]
@@ -337,7 +387,7 @@ def train_regressor(
     n = len(owner)
     steps = math.ceil(n / config.batch_size)
     history = History()
-    saved = _resume(checkpoint, {"model": model}, opt, gen, history)
+    saved = _resume(checkpoint, {"model": model}, opt, gen, history, config.epochs)
     if saved is not None:
         stopper.load_state_dict(saved.extra)
     first = _start(reporter, stage, config.epochs, history, saved)
@@ -347,16 +397,16 @@ def train_regressor(
         total = 0.0
         for step in range(steps):
             idx = perm[step * config.batch_size : (step + 1) * config.batch_size]
-            xs, ys, ws = [], [], []
-            for k, s in enumerate(labelled):
-                sel = local[idx[owner[idx] == k]]
-                if len(sel):
-                    xs.append(s.x(sel))
-                    ys.append(s.y(sel) / scales[k])
-                    if tune.set_weights is not None:
-                        ws.append(torch.full((len(sel),), float(tune.set_weights[k])))
-            pred, goal = model(torch.cat(xs)), scaler.forward(torch.cat(ys))
-            loss = weighted_mse(pred, goal, torch.cat(ws)) if ws else F.mse_loss(pred, goal)
+            x, y, w, d = _gather(labelled, owner[idx], local[idx], scales, tune.set_weights)
+            loss = regression_loss(
+                model,
+                x,
+                scaler.forward(y),
+                w,
+                progress=epoch / config.epochs,
+                domain=d,
+                generator=gen,
+            )
             _check("L_mse", loss, stage, epoch, step)
             opt.zero_grad(set_to_none=True)
             loss.backward()

@@ -38,7 +38,7 @@ def test_plugins_list_unknown_group() -> None:
     assert res.exit_code == 1
     assert res.stderr.strip() == (
         "error: unknown plugin group 'robts'; groups: robots, encoders, aligners, probes, scalers, "
-        "executors, rows. "
+        "executors, rows, presets, formats. "
         "Did you mean 'robots'?"
     )
 
@@ -133,23 +133,23 @@ def test_robots_show_scaled_copy_follows_the_similarity_powers() -> None:
         (
             "scale=-1",
             [
-                "error: invalid parameters for robots plugin 'ucat':",
-                "  robot.params.scale: Input should be greater than 0 (got -1)",
+                "error: invalid parameters for robots plugin 'ucat': "
+                "robot.params.scale: Input should be greater than 0 (got -1)",
             ],
         ),
         (
             "scale=big",
             [
-                "error: invalid parameters for robots plugin 'ucat':",
-                "  robot.params.scale: Input should be a valid number, unable to parse string "
+                "error: invalid parameters for robots plugin 'ucat': "
+                "robot.params.scale: Input should be a valid number, unable to parse string "
                 "as a number (got 'big')",
             ],
         ),
         (
             "sclae=0.5",
             [
-                "error: invalid parameters for robots plugin 'ucat':",
-                "  robot.params.sclae: Extra inputs are not permitted (did you mean 'scale'?)",
+                "error: invalid parameters for robots plugin 'ucat': "
+                "robot.params.sclae: Extra inputs are not permitted (did you mean 'scale'?)",
             ],
         ),
         ("scale", ["error: override 'scale' is not of the form key=value"]),
@@ -346,11 +346,85 @@ def test_the_root_group_prints_dadyn_errors_as_one_error_line(kind: str, line: s
     assert isinstance(res.exception, SystemExit)
 
 
-def test_the_root_group_lets_bugs_and_usage_errors_through() -> None:
+def test_a_bug_is_one_line_with_its_traceback_saved(tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("DADYN_CACHE_DIR", str(tmp_path))
+    res = runner.invoke(_demo_app(), ["fail", "bug"])
+    assert res.exit_code == 70
+    (line,) = res.stderr.splitlines()
+    assert line.startswith("error: internal error (KeyError: 'model'); this is a bug in dadyn")
+    (saved,) = (tmp_path / "tracebacks").iterdir()
+    assert f"the traceback is in {saved}" in line
+    text = saved.read_text()
+    assert "Traceback (most recent call last)" in text and "KeyError: 'model'" in text
+
+
+def test_a_bare_value_error_is_a_bug_not_a_user_error(tmp_path, monkeypatch) -> None:
+    from dadyn.cli.errors import is_user_error
+    from dadyn.compare import CompareError
+    from dadyn.train import TrainingDivergedError
+
+    assert not is_user_error(ValueError("an internal check"))
+    for exc in (
+        reg.UnknownPluginError("x"),
+        CompareError("y"),
+        TrainingDivergedError("z"),
+        RecordingError("a.csv: m"),
+    ):
+        assert is_user_error(exc), exc
+
+
+def test_the_root_group_lets_usage_errors_through() -> None:
     demo = _demo_app()
-    res = runner.invoke(demo, ["fail", "bug"])
-    assert isinstance(res.exception, KeyError)
-    assert "error:" not in res.stderr
     res = runner.invoke(demo, ["fail"])
     assert res.exit_code == 2
     assert "Missing argument" in res.stderr and "error:" not in res.stderr
+
+
+def test_compare_prints_the_baselines_once_and_the_aligned_rows_per_aligner() -> None:
+    from types import SimpleNamespace
+
+    import pandas as pd
+    from rich.console import Console
+
+    from dadyn.cli.compare import _rmse_table
+
+    def row(model: str, aligner: str, value: float) -> dict[str, object]:
+        figures = {f"rmse_{c}_{s}": value for c in ("vx", "vy", "wz") for s in ("mean", "std")}
+        return {"model": model, "aligner": aligner, "encoder": "cnn", "variant": "full", **figures}
+
+    table = pd.DataFrame(
+        [
+            row("target-only", "mmd", 0.01),
+            row("AE source head", "mmd", 0.03),
+            row("target-only", "none", 0.01),
+            row("AE source head", "none", 0.04),
+        ]
+    )
+    console = Console(width=200, record=True)
+    cells = [SimpleNamespace(config=SimpleNamespace(scaler=SimpleNamespace(name="similarity")))]
+    console.print(_rmse_table(SimpleNamespace(table=table, cells=cells), "labels"))
+    text = console.export_text()
+    assert "every row (similarity scaling)" in text
+    lines = [ln for ln in text.splitlines() if "cnn" in ln]
+    assert [ln.split("│")[1:3] for ln in lines] == [
+        [" target-only    ", " any     "],
+        [" AE source head ", " mmd     "],
+        [" AE source head ", " none    "],
+    ]
+
+
+def test_plugins_show_lists_every_allowed_value() -> None:
+    from pathlib import Path
+    from typing import Literal
+
+    from dadyn.cli.plugins import type_text
+
+    assert (
+        type_text(Literal["source", "pooled", "per-robot"]) == "'source' | 'pooled' | 'per-robot'"
+    )
+    assert type_text(Path | None) == "Path | None"
+    assert type_text(tuple[float, ...]) == "tuple[float, ...]"
+    res = runner.invoke(app, ["plugins", "show", "similarity"])
+    assert res.exit_code == 0, res.output
+    assert "'frequency' | 'speed-over-length'" in res.stdout
+    assert "'source' | 'pooled' | 'per-robot'" in res.stdout

@@ -3,6 +3,7 @@ failed file operations with their path and fix, Ctrl-C with where it stopped."""
 
 from __future__ import annotations
 
+import errno
 import os
 import re
 import subprocess
@@ -16,6 +17,7 @@ from typer.testing import CliRunner
 import dadyn.experiment
 from dadyn.atomic import LOCK_FILE, output_lock
 from dadyn.cli import app
+from dadyn.cli.errors import INTERNAL_EXIT
 from dadyn.cli.progress import RichReporter
 from dadyn.data.dataset import TransferDataset
 from dadyn.experiment.rows import SupervisedRow
@@ -101,15 +103,23 @@ def test_run_refuses_an_out_it_cannot_create(no_training) -> None:
     ), res.stderr
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_run_refuses_a_read_only_out(tmp_path: Path, no_training) -> None:
+def test_run_refuses_a_read_only_out(
+    tmp_path: Path, no_training, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The folder is read-only as the kernel says it for a user (root writes anyway), by
+    a monkeypatched ``os.open`` refusing the lock file inside it."""
     out = tmp_path / "ro"
     out.mkdir()
-    out.chmod(0o555)
-    try:
-        res = _run(out)
-    finally:
-        out.chmod(0o755)
+    real_open = os.open
+
+    def read_only(path: str | os.PathLike[str], flags: int, *args: object) -> int:
+        if Path(path).parent == out and flags & os.O_CREAT:
+            raise PermissionError(errno.EACCES, "Permission denied", str(path))
+        return real_open(path, flags, *args)
+
+    monkeypatch.setattr(os, "open", read_only)
+    res = _run(out)
+    monkeypatch.undo()
     assert res.exit_code == 1
     assert res.stderr == (
         f"error: cannot write in {out} (Permission denied); make it writable or use another "
@@ -242,9 +252,8 @@ def test_a_window_config_that_leaves_too_few_windows_is_refused_or_warned(
         "fewer than 16; lower window.stride or window.length, or give more training data\n"
     )
     res = _run(tmp_path / "run", "-o", "window.stride=2", "-o", "train.batch_size=5000")
-    assert res.exit_code == 1
     assert res.stderr.splitlines()[0] == (
         "warning: window.stride=2 with window.length=50 leaves 1442 training windows of ucat, "
         "fewer than one batch (train.batch_size=5000): each epoch is one small step"
     )
-    assert "training started" in str(res.exception)
+    assert res.exit_code == INTERNAL_EXIT and "training started" in res.stderr

@@ -53,8 +53,7 @@ def test_bad_configs_are_located() -> None:
     with pytest.raises(PluginConfigError) as plugin:
         experiment_config(None, {}, ["aligner.params.sigma=-1"])
     assert str(plugin.value) == (
-        "invalid experiment config:\n"
-        "  aligner.params.sigma: Input should be greater than 0 (got -1)"
+        "invalid experiment config: aligner.params.sigma: Input should be greater than 0 (got -1)"
     )
     with pytest.raises(
         ConfigFileError, match=re.escape("override 'train.epochs' is not of the form key=value")
@@ -83,7 +82,7 @@ def test_bad_configs_are_located() -> None:
 def test_unknown_keys_get_a_close_match_and_bad_seeds_their_key(override: str, line: str) -> None:
     with pytest.raises(DadynError) as info:
         experiment_config(None, {}, [override])
-    assert str(info.value) == f"invalid experiment config:\n  {line}"
+    assert str(info.value) == f"invalid experiment config: {line}"
 
 
 def test_another_plugin_starts_from_its_own_parameters(tmp_path: Path) -> None:

@@ -60,5 +60,5 @@ def test_a_message_block_below_a_prefix() -> None:
     )
     top = _error([1])
     assert validation_message(top, "bad") == (
-        "bad:\n  (top level): Input should be a valid dictionary or instance of Robot (got [1])"
+        "bad: (top level): Input should be a valid dictionary or instance of Robot (got [1])"
     )

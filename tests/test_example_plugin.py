@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tomllib
@@ -13,11 +14,17 @@ from pathlib import Path
 from types import ModuleType
 
 import pytest
+from typer.testing import CliRunner
 
 from dadyn import registry as reg
+from dadyn.cli import app
+from dadyn.folder_robot import load_robot_file
 from dadyn.models.aligner import Aligner
+from dadyn.robot import MissingRobotParameter
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "docs" / "examples" / "dadyn_example_robot"
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "docs" / "examples" / "dadyn_example_robot"
+SEABEE_DATA = ROOT / "docs" / "examples" / "labs" / "seabee"
 
 
 @pytest.fixture
@@ -47,8 +54,12 @@ def test_example_is_listed_and_loads(example_installed: Path) -> None:
     robot = reg.robots.create("seabee")
     d = robot.descriptor()
     assert d.name == "seabee" and d.n_fins == 4
-    with pytest.raises(ValueError, match=re.escape("set robot.params.data_dir")):
+    with pytest.raises(MissingRobotParameter) as missing:
         robot.recordings()
+    assert str(missing.value) == (
+        "robot 'seabee' reads its recordings from a folder: set source.params.data_dir or "
+        "target.params.data_dir"
+    )
     aligners = {i.name: i for i in reg.aligners.infos()}
     assert aligners["moments"].target == "dadyn_example_robot.aligner:MomentAligner"
     assert issubclass(reg.aligners.load("moments"), Aligner)
@@ -116,3 +127,84 @@ def test_the_guide_shows_the_example_as_it_is() -> None:
         end = tests.find("\ndef ", start + 1)
         body = tests[start:end].rstrip() if end != -1 else tests[start:].rstrip()
         assert body in guide, name
+
+
+@pytest.mark.parametrize("role", ["source", "target"])
+def test_a_run_without_data_dir_names_the_key_of_its_role(
+    example_installed: Path, tmp_path: Path, role: str
+) -> None:
+    robots = {"source": str(SEABEE_DATA), "target": str(SEABEE_DATA), role: "seabee"}
+    args = ["run", "--source", robots["source"], "--target", robots["target"], "--epochs", "1"]
+    res = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "run")])
+    assert res.exit_code == 1
+    assert res.stderr.splitlines()[-1] == (
+        f"error: robot 'seabee' reads its recordings from a folder: set {role}.params.data_dir "
+        f"(-o {role}.params.data_dir=...)"
+    )
+    assert "Traceback" not in res.output
+
+
+def test_the_shipped_folder_holds_seabees_recordings(example_installed: Path) -> None:
+    from dadyn_example_robot import SEABEE
+
+    assert load_robot_file(SEABEE_DATA / "robot.toml")[0] == SEABEE
+    recordings = reg.robots.create("seabee", {"data_dir": str(SEABEE_DATA)}).recordings()
+    assert {r.recording_id: r.meta.split for r in recordings} == {
+        "test-000": "test",
+        "train-000": "train",
+        "val-000": "val",
+    }
+    assert all(
+        r.meta.robot == "seabee" and r.table[["vx", "vy", "wz"]].notna().any().all()
+        for r in recordings
+    )
+
+
+def _readme_commands() -> list[str]:
+    """The command lines of the README's bash block, without their comments."""
+    text = (EXAMPLE / "README.md").read_text(encoding="utf-8")
+    block = re.search(r"```bash\n(.*?)```", text, flags=re.S)
+    assert block is not None, "the README has one bash block"
+    return [re.sub(r"\s+#.*$", "", line) for line in block[1].splitlines() if line.strip()]
+
+
+@pytest.mark.slow
+@pytest.mark.docs
+def test_the_readme_runs_as_written(tmp_path: Path) -> None:
+    """Each README command in order from a folder that sees the repository's docs/ (as the
+    repository root does); pip installs into a folder of its own from a copy of the package,
+    so that neither the shared environment nor the checkout changes."""
+    scratch, site, copy = tmp_path / "scratch", tmp_path / "site", tmp_path / "package"
+    scratch.mkdir()
+    for name in ("docs", "pyproject.toml"):
+        (scratch / name).symlink_to(ROOT / name)
+    shutil.copytree(EXAMPLE, copy, ignore=shutil.ignore_patterns("build", "*.egg-info"))
+    before = sorted(p.relative_to(EXAMPLE) for p in EXAMPLE.rglob("*"))
+    env = dict(os.environ, COLUMNS="200", MPLBACKEND="Agg")
+    env["PYTHONPATH"] = os.pathsep.join([str(site), str(ROOT), env.get("PYTHONPATH", "")])
+    install = f"pip install --no-deps --no-build-isolation --no-index --target {site} {copy}"
+    commands = _readme_commands()
+    assert commands[0] == "pip install docs/examples/dadyn_example_robot"
+    assert commands[-1] == "pip uninstall -y dadyn-example-robot"
+    outputs = []
+    for line in [install, *commands[1:-1]]:
+        argv = [sys.executable, "-m", *line.split()]
+        res = subprocess.run(argv, cwd=scratch, env=env, capture_output=True, text=True)
+        assert res.returncode == 0, f"{line}\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
+        outputs.append(res.stdout)
+    listed = outputs[1]
+    assert "dadyn_example_robot:SeaBee" in listed and "dadyn_example_robot.aligner" in listed
+    assert "all plugins load" in outputs[3] and "3 passed" in outputs[4]
+    assert "seabee → microcat (moments" in outputs[5]
+    assert len(list((scratch / "runs").glob("seabee-to-microcat-moments-*/results.csv"))) == 1
+    shutil.rmtree(site)
+    after = subprocess.run(
+        [sys.executable, "-m", "dadyn", "plugins", "list"],
+        cwd=scratch,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert "seabee" not in after.stdout
+    assert sorted(p.relative_to(EXAMPLE) for p in EXAMPLE.rglob("*")) == before

@@ -119,8 +119,8 @@ def test_folder_params_are_validated_and_located(tmp_path: Path) -> None:
     with pytest.raises(PluginConfigError) as info:
         validate_robot_params(str(folder), {"data_dir": "x"}, loc="source")
     assert str(info.value) == (
-        f"invalid parameters for robot folder {str(folder)!r}:\n"
-        "  source.params.data_dir: Extra inputs are not permitted (got 'x')"
+        f"invalid parameters for robot folder {str(folder)!r}: "
+        "source.params.data_dir: Extra inputs are not permitted (got 'x')"
     )
     assert validate_robot_params("ucat", {"minutes": 2}, loc="source").minutes == 2  # type: ignore[attr-defined]
 

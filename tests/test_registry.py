@@ -206,7 +206,7 @@ def test_unknown_group() -> None:
         reg.registry("robot")
     assert str(err.value) == (
         "unknown plugin group 'robot'; groups: robots, encoders, aligners, probes, scalers, "
-        "executors, rows. "
+        "executors, rows, presets, formats. "
         "Did you mean 'robots'?"
     )
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pickle
 import re
 
 import pytest
@@ -12,7 +13,15 @@ from dadyn import registry as reg
 from dadyn.data.recording import Recording
 from dadyn.fin_layout import cat_descriptor
 from dadyn.plugin import PluginConfig
-from dadyn.robot import FinSpec, Robot, RobotDescriptor, deg_per_hour, micro_g
+from dadyn.robot import (
+    FinSpec,
+    MissingRobotParameter,
+    Robot,
+    RobotDescriptor,
+    deg_per_hour,
+    micro_g,
+    recordings_as,
+)
 from dadyn.sim.robot import FixedSimulatedRobot, simulated_robot
 from dadyn_microcat import MICROCAT_DESCRIPTOR
 from dadyn_ucat import UCAT_DESCRIPTOR
@@ -167,3 +176,30 @@ def test_simulated_robot_refuses_a_robot_without_hydrodynamics() -> None:
         pytest.raises(ValueError, match="robot 'logonly' is not simulated"),
     ):
         simulated_robot("logonly")
+
+
+class _NeedsFolder(_LogOnly):
+    name = "needsfolder"
+
+    def recordings(self) -> list[Recording]:
+        raise MissingRobotParameter("needsfolder", "data_dir", "reads its logs from a folder")
+
+
+def test_a_missing_parameter_is_named_by_the_key_of_the_robots_role() -> None:
+    robot = _NeedsFolder(PluginConfig())
+    with pytest.raises(MissingRobotParameter) as plain:
+        robot.recordings()
+    assert str(plain.value) == (
+        "robot 'needsfolder' reads its logs from a folder: set source.params.data_dir or "
+        "target.params.data_dir"
+    )
+    for role in ("source", "target"):
+        with pytest.raises(MissingRobotParameter) as named:
+            recordings_as(robot, role)
+        assert str(named.value) == (
+            f"robot 'needsfolder' reads its logs from a folder: set {role}.params.data_dir "
+            f"(-o {role}.params.data_dir=...)"
+        )
+        copy = pickle.loads(pickle.dumps(named.value))
+        assert str(copy) == str(named.value) and copy.role == role
+    assert recordings_as(_LogOnly(PluginConfig()), "source") == []

@@ -13,8 +13,8 @@ from typing import Annotated
 
 import typer
 
-from dadyn import __version__
 from dadyn.cli.compare import compare
+from dadyn.cli.console import start_command
 from dadyn.cli.curve import curve
 from dadyn.cli.errors import ErrorReportingGroup
 from dadyn.cli.estimate import estimate
@@ -51,6 +51,8 @@ app.command("estimate")(estimate)
 
 def _version(value: bool) -> None:
     if value:
+        from dadyn import __version__
+
         typer.echo(f"dadyn {__version__}")
         raise typer.Exit()
 
@@ -63,6 +65,7 @@ def _main(
     ] = False,
 ) -> None:
     """dadyn: domain-adapted dynamics for robot siblings."""
+    start_command()
 
 
 def main() -> None:

@@ -2,20 +2,30 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
-from rich.table import Table
 
 from dadyn.atomic import output_lock
-from dadyn.cli.console import console
+from dadyn.cli.console import command_seconds, console
 from dadyn.cli.errors import CliError
-from dadyn.cli.run import CacheOpt, EpochsOpt, QuietOpt, ScoreAgainstOpt, SourceOpt, TargetOpt
+from dadyn.cli.run import (
+    CacheOpt,
+    EpochsOpt,
+    QuietOpt,
+    ScoreAgainstOpt,
+    SourceOpt,
+    TargetOpt,
+    print_config,
+)
 
 if TYPE_CHECKING:
-    from dadyn.compare import CompareResult
+    from rich.table import Table
+
+    from dadyn.compare import Cell, CompareResult
     from dadyn.compare.presets import Axes
 
 
@@ -42,11 +52,14 @@ GridOpt = Annotated[
     ),
 ]
 PresetOpt = Annotated[
-    str | None,
+    list[str] | None,
     typer.Option(
-        help="A named comparison: aligners (every built-in aligner; the default), ablations "
-        "(the paper's: MMD without λ_dyn, without λ_align), lambda-sweep (every aligner × "
-        "λ_align 0, 0.1, 0.5, 2). See docs/compare.md."
+        "--preset",
+        help="A named comparison (aligners: every built-in aligner, the default; ablations: "
+        "the paper's, MMD without λ_dyn, without λ_align; lambda-sweep: every aligner × "
+        "λ_align 0, 0.1, 0.5, 2; docs/compare.md) and/or a named experiment configuration "
+        "(a dadyn.presets plugin: paper, recommended) as the base config; at most one of "
+        "each, e.g. --preset recommended --preset lambda-sweep.",
     ),
 ]
 MaxCellsOpt = Annotated[
@@ -57,7 +70,7 @@ ExecutorOpt = Annotated[
     typer.Option(
         help="What runs the cells: local (this machine: a spawned process pool, or this "
         "process for one worker) or ray (a local Ray instance of --workers CPUs, or the "
-        "cluster at --ray-address; pip install 'dadyn[ray]'). See docs/compare.md."
+        "cluster at --ray-address; pip install 'dadyn\\[ray]'). See docs/compare.md."
     ),
 ]
 WorkersOpt = Annotated[
@@ -88,6 +101,16 @@ def run_options(executor: str, ray_address: str | None, workers: int | None) -> 
         )
     params = {} if ray_address is None else {"address": ray_address}
     return {"workers": workers, "executor": executor, "executor_params": params}
+
+
+def default_folder(kind: str, source: str, target: str) -> Path:
+    """``runs/<kind>-<source>-to-<target>`` for ``compare`` and ``curve`` without ``--out``,
+    the robots by their display names (a robot folder's ``robot.toml`` name)."""
+    from dadyn.folder_robot import robot_label
+    from dadyn.names import safe_name
+
+    name = f"{kind}-{robot_label(source)}-to-{robot_label(target)}"
+    return Path("runs") / safe_name(f"{kind} folder name", name, "--source/--target")
 
 
 def _names(text: str, flag: str) -> tuple[str, ...]:
@@ -165,6 +188,30 @@ def _grid_axes(items: list[str]) -> list[tuple[str, tuple[str, ...]]]:
     return axes
 
 
+def _presets(names: list[str]) -> tuple[str | None, str | None]:
+    """The experiment preset and the grid preset among the ``--preset`` names (None where
+    none is given)."""
+    from dadyn.compare.presets import PRESETS
+    from dadyn.registry import registry
+
+    experiments = registry("presets").names()
+    chosen: dict[str, list[str]] = {"experiment": [], "grid": []}
+    for name in names:
+        if name in PRESETS:
+            chosen["grid"].append(name)
+        elif name in experiments:
+            chosen["experiment"].append(name)
+        else:
+            raise CliError(
+                f"--preset {name}: no such preset; grid presets: {', '.join(sorted(PRESETS))}; "
+                f"experiment presets: {', '.join(experiments)}"
+            )
+    for kind, given in chosen.items():
+        if len(given) > 1:
+            raise CliError(f"--preset: {' and '.join(given)} are both {kind} presets; give one")
+    return (chosen["experiment"] or [None])[0], (chosen["grid"] or [None])[0]
+
+
 def _axes(
     preset: str | None,
     aligners: str | None,
@@ -186,31 +233,42 @@ def _axes(
 
 
 def _rmse_table(result: CompareResult, yardstick: str) -> Table:
+    """Every row of the grid, in the table's order: a row whose figures are the same in
+    every aligner's cells (a baseline that does not use the aligner) once, as ``any``; the
+    others once per aligner."""
+    from rich.table import Table
+
     from dadyn.compare import ZERO_SHOT
     from dadyn.evaluate import metric_name
 
-    rows = result.table[result.table["model"] == ZERO_SHOT]
+    metrics = [f"{metric_name('rmse', c, yardstick)}_{s}" for c in ("vx", "vy", "wz")
+               for s in ("mean", "std")]  # fmt: skip
+    scalers = ", ".join(sorted({cell.config.scaler.name for cell in result.cells})) or "–"
     table = Table(
-        title=f"{ZERO_SHOT} (zero-shot on the target): RMSE against the {yardstick}, mean ± "
-        "std over seeds"
+        title=f"every row ({scalers} scaling): RMSE against the {yardstick}, mean ± std over "
+        f"seeds (zero-shot on the target: {ZERO_SHOT})"
     )
-    for col in ("aligner", "encoder", "variant", "RMSE vx", "RMSE vy", "RMSE wz"):
+    for col in ("model", "aligner", "encoder", "variant", "RMSE vx", "RMSE vy", "RMSE wz"):
         table.add_column(col, justify="right" if col.startswith("RMSE") else "left")
-    for _, r in rows.iterrows():
-        table.add_row(
-            r["aligner"],
-            r["encoder"],
-            r["variant"],
-            *(
-                _cell(r[f"{metric_name('rmse', c, yardstick)}_mean"],
-                      r[f"{metric_name('rmse', c, yardstick)}_std"])
-                for c in ("vx", "vy", "wz")
-            ),
-        )  # fmt: skip
+    frame = result.table
+    for (model, encoder, variant), group in frame.groupby(
+        ["model", "encoder", "variant"], sort=False
+    ):
+        same = len(group) > 1 and group[metrics].nunique(dropna=False).max() == 1
+        for _, r in (group.iloc[:1] if same else group).iterrows():
+            table.add_row(
+                str(model),
+                "any" if same else str(r["aligner"]),
+                str(encoder),
+                str(variant),
+                *(_cell(r[metrics[2 * i]], r[metrics[2 * i + 1]]) for i in range(3)),
+            )
     return table
 
 
 def _divergence_table(result: CompareResult) -> Table:
+    from rich.table import Table
+
     div = Table(title="each aligner's divergence on the test latents: none → aligned")
     for col in ("aligner", "encoder", "variant", "measure", "none", "aligned", "reduced"):
         div.add_column(col)
@@ -230,6 +288,7 @@ def _divergence_table(result: CompareResult) -> Table:
 
 def _paired_table(result: CompareResult, yardstick: str) -> Table:
     """The zero-shot row's paired RMSE differences from the reference."""
+    from rich.table import Table
     from rich.text import Text
 
     from dadyn.compare import ZERO_SHOT
@@ -263,6 +322,8 @@ def _paired_table(result: CompareResult, yardstick: str) -> Table:
 
 def _selection_table(result: CompareResult, yardstick: str) -> Table:
     """Each label-free score's Spearman ρ against the true zero-shot RMSE vx, and its pick."""
+    from rich.table import Table
+
     ranks = result.selection_ranks
     table = Table(
         title="label-free selection of the zero-shot model: Spearman ρ against the target "
@@ -307,7 +368,7 @@ def _print_result(result: CompareResult, folder: Path, yardstick: str) -> None:
         f"{result.count('failed')} failed",
         soft_wrap=True,
     )
-    console.print(f"results in {folder}/", soft_wrap=True)
+    console.print(f"results in {folder}/ ({command_seconds():.0f} s)", soft_wrap=True)
     for key, message in result.errors.items():
         trace = folder / "cells" / key / TRACEBACK_FILE
         where = f" (traceback in {trace})" if trace.is_file() else ""
@@ -352,6 +413,13 @@ def compare(
     ray_address: RayAddressOpt = None,
     score_against: ScoreAgainstOpt = "labels",
     cache_dir: CacheOpt = None,
+    print_config_only: Annotated[
+        bool,
+        typer.Option(
+            "--print-config",
+            help="Print the first cell's resolved experiment config (YAML) and exit.",
+        ),
+    ] = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Compare aligners × encoders × swept config keys over seeds: a table, a plot, paired
@@ -360,36 +428,52 @@ def compare(
 
     Finished cells (same resolved config) are skipped on a rerun; changed ones are rerun.
     """
-    from dadyn.cli.progress import RichReporter
-    from dadyn.compare import CompareGrid, plan, run_compare
+    from dadyn.compare import CompareGrid, plan
     from dadyn.config_file import experiment_config_data
     from dadyn.evaluate import check_yardstick
 
-    axes = _axes(preset, aligners, encoders, ablations, list(grid or []))
+    experiment_preset, grid_preset = _presets(list(preset or []))
+    axes = _axes(grid_preset, aligners, encoders, ablations, list(grid or []))
     n_seeds = _seeds(seeds)
     check_yardstick(score_against)
-    if max_cells < 1:
-        raise CliError(f"--max-cells must be at least 1, got {max_cells}")
     options = run_options(executor, ray_address, workers)
     base_items, aligner_items, encoder_items = _split_overrides(list(override or []))
     flags = {"source.name": source, "target.name": target, "train.epochs": epochs}
     grid = CompareGrid(
-        base=experiment_config_data(config, flags, base_items, cache_dir=cache_dir),
-        aligners=axes.aligners,
-        encoders=axes.encoders,
+        base=experiment_config_data(
+            config, flags, base_items, cache_dir=cache_dir, preset=experiment_preset
+        ),
         seeds=n_seeds,
-        ablations=axes.ablations,
         aligner_params=_params(aligner_items),
         encoder_params=_params(encoder_items),
         reference=reference,
-        grid=axes.grid,
         max_cells=max_cells,
+        **dataclasses.asdict(axes),
     )
     cells = plan(grid)
+    if print_config_only:
+        print_config(cells[0].config)
+        return
+    _run_and_print(cells, out, grid.reference, score_against, quiet, options)
+
+
+def _run_and_print(
+    cells: list[Cell],
+    out: Path | None,
+    reference: str | None,
+    score_against: str,
+    quiet: bool,
+    options: dict[str, Any],
+) -> None:
+    """Run the grid's cells into its folder and print what they show; exit 1 when a cell
+    failed."""
+    from dadyn.cli.progress import RichReporter
+    from dadyn.compare import run_compare
+
     first = cells[0].config
-    folder = out or Path("runs") / f"compare-{first.source.name}-to-{first.target.name}"
+    folder = out or default_folder("compare", first.source.name, first.target.name)
     with output_lock(folder), RichReporter(console, quiet=quiet) as reporter:
-        result = run_compare(cells, folder, reporter=reporter, reference=grid.reference,
+        result = run_compare(cells, folder, reporter=reporter, reference=reference,
                              score_against=score_against, **options)  # fmt: skip
     _print_result(result, folder, score_against)
     if result.errors:

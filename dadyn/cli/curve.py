@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from dadyn.cli.compare import ExecutorOpt, RayAddressOpt, run_options
-from dadyn.cli.console import console
+from dadyn.cli.compare import ExecutorOpt, RayAddressOpt, default_folder, run_options
+from dadyn.cli.console import command_seconds, console
 from dadyn.cli.errors import CliError
 from dadyn.cli.run import (
     CacheOpt,
     ConfigOpt,
     EpochsOpt,
+    PresetOpt,
+    PrintConfigOpt,
     QuietOpt,
     ScalerOpt,
     ScoreAgainstOpt,
@@ -27,6 +30,8 @@ def _minutes(text: str) -> list[float]:
         values = [float(v) for v in text.split(",")]
     except ValueError:
         raise CliError(f"--minutes must be comma-separated numbers, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise CliError(f"--minutes must be finite numbers, got {text!r}")
     if any(v < 0 for v in values) or len(set(values)) < len(values):
         raise CliError(f"--minutes must be distinct numbers ≥ 0, got {text!r}")
     return values
@@ -48,6 +53,7 @@ def curve(
         Path | None, typer.Option(help="Curve folder (default runs/curve-<robots>).")
     ] = None,
     config: ConfigOpt = None,
+    preset: PresetOpt = None,
     override: Annotated[
         list[str] | None,
         typer.Option("-o", "--override", help="key=value on the base config."),
@@ -57,6 +63,7 @@ def curve(
     ray_address: RayAddressOpt = None,
     score_against: ScoreAgainstOpt = "labels",
     cache_dir: CacheOpt = None,
+    print_config_only: PrintConfigOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Each row's RMSE against the target's labelled minutes: curve.csv, curve.md, curve.png.
@@ -65,6 +72,7 @@ def curve(
     config) are skipped on a rerun.
     """
     from dadyn.cli.progress import RichReporter
+    from dadyn.cli.run import print_config
     from dadyn.config_file import experiment_config
     from dadyn.evaluate import check_yardstick
     from dadyn.experiment.curve import plan_curve, run_curve, write_curve
@@ -80,15 +88,19 @@ def curve(
         "train.epochs": epochs,
         "rows": rows,
     }
-    base = experiment_config(config, flags, override or [], cache_dir=cache_dir)
+    base = experiment_config(config, flags, override or [], cache_dir=cache_dir, preset=preset)
+    if print_config_only:
+        print_config(base)
+        return
     cells = plan_curve(base, _minutes(minutes), seeds)
-    folder = out or Path("runs") / f"curve-{base.source.name}-to-{base.target.name}"
+    folder = out or default_folder("curve", base.source.name, base.target.name)
     with RichReporter(console, quiet=quiet) as reporter:
         table, ran = run_curve(cells, folder, reporter=reporter, **options)
     files, _ = write_curve(table, folder, seeds, score_against)
     console.print((folder / "curve.md").read_text(), soft_wrap=True)
     console.print(
         f"cells: {ran} run, {len(cells) - ran} skipped (finished); "
-        f"results in {folder}/ ({', '.join(f.name for f in files)})",
+        f"results in {folder}/ ({', '.join(f.name for f in files)}; "
+        f"{command_seconds():.0f} s)",
         soft_wrap=True,
     )

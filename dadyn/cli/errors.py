@@ -6,22 +6,26 @@ prints them itself. A failed file operation (``OSError``: permission denied, dis
 read-only file system) is one line too, with the path and what to do. Ctrl-C prints where
 the command stopped (:class:`Interrupted`) and exits with status 130, as a shell expects.
 A warning of dadyn's (``dadyn.sim.dataset.CacheWarning``, ...) is one ``warning: <message>``
-line on stderr.
+line on stderr, a :class:`~dadyn.errors.Notice` (a dataset simulated on first use) one
+``note: <message>`` line.
 """
 
 from __future__ import annotations
 
 import errno
+import os
 import sys
 import warnings
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TextIO
 
 import typer
 from typer.core import TyperGroup
+from typer.exceptions import TyperException
 
-from dadyn.errors import DadynError
-from dadyn.registry import PluginError
+from dadyn.errors import DadynError, Notice
+from dadyn.paths import cache_home
 
 __all__ = ["CliError", "ErrorReportingGroup", "Interrupted", "is_user_error", "os_error_message"]
 
@@ -38,11 +42,15 @@ _OS_FIXES = {
     errno.EISDIR: "it is a folder; give a file",
 }
 
-_LAZY_ERRORS = (
-    ("dadyn.train", "TrainingDivergedError"),
-    ("dadyn.report.saved", "RunFolderError"),
-)
-"""Errors of modules the CLI imports only when a command needs them."""
+_LAZY_ERRORS = (("dadyn.report.saved", "RunFolderError"),)
+"""User errors outside :class:`~dadyn.errors.DadynError` (a broken run folder is a
+``FileNotFoundError``), of modules the CLI imports only when a command needs them."""
+
+INTERNAL_EXIT = 70
+"""The exit status after an error of dadyn itself (a bug): ``EX_SOFTWARE`` of sysexits.h."""
+
+REPORT_AT = "https://github.com/dadyn/dadyn/issues"
+"""Where a user reports an internal error."""
 
 
 class CliError(DadynError):
@@ -58,11 +66,11 @@ def os_error_message(exc: OSError) -> str:
     """A failed file operation in one line: the path, the reason and the fix.
 
     ``"/data/runs/a/results.json: Permission denied; check its permissions, or use another
-    path"``; an error that names no file keeps its own words.
+    path"``; an error that names no file keeps its own words, with the fix where one is known.
     """
-    if exc.filename is None:
-        return str(exc)
     fix = _OS_FIXES.get(exc.errno or 0)
+    if exc.filename is None:
+        return str(exc) + (f"; {fix}" if fix and exc.errno != errno.ENOENT else "")
     where = str(exc.filename)
     if exc.filename2 is not None:
         where += f" -> {exc.filename2}"
@@ -72,17 +80,58 @@ def os_error_message(exc: OSError) -> str:
 def is_user_error(exc: BaseException) -> bool:
     """Whether ``exc`` reports bad input or a failed run, rather than a bug in dadyn.
 
-    These are dadyn's errors (:class:`~dadyn.errors.DadynError`, :class:`PluginError`, every
-    ``ValueError`` the library raises for a bad value), a diverged training, an existing run
-    folder or recording (``FileExistsError``) and a broken run folder. An error class of a
-    module not imported yet cannot have been raised, so such modules are not imported here.
+    These are dadyn's errors (:class:`~dadyn.errors.DadynError`, which plugin, compare,
+    training and configuration errors derive from), an existing output
+    (``FileExistsError``) and a broken run folder. Any other exception, a bare ``ValueError``
+    included, is a bug. An error class of a module not imported yet cannot have been raised,
+    so such modules are not imported here.
     """
-    kinds: list[type[BaseException]] = [DadynError, PluginError, ValueError, FileExistsError]
+    kinds: list[type[BaseException]] = [DadynError, FileExistsError]
     for module, name in _LAZY_ERRORS:
         loaded = sys.modules.get(module)
         if loaded is not None:
             kinds.append(getattr(loaded, name))
     return isinstance(exc, tuple(kinds))
+
+
+def save_traceback(exc: BaseException) -> Path | None:
+    """Write ``exc``'s traceback to a new file under ``$DADYN_CACHE_DIR/tracebacks`` (else
+    ``~/.cache/dadyn/tracebacks``, else the temporary folder); None when none can be
+    written."""
+    import tempfile
+    import traceback
+    from datetime import UTC, datetime
+
+    text = "".join(traceback.format_exception(exc))
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%S")
+    name = f"traceback-{stamp}-{os.getpid()}.txt"
+    for folder in (cache_home() / "tracebacks", Path(tempfile.gettempdir())):
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            path = folder / name
+            path.write_text(f"dadyn {_version()}\n{' '.join(sys.argv)}\n\n{text}", "utf-8")
+        except OSError:
+            continue
+        return path
+    return None
+
+
+def internal_error_message(exc: BaseException) -> str:
+    """A bug in one line: what was raised, where its traceback was saved, where to report it."""
+    what = f"{type(exc).__name__}: {exc}".rstrip(": ")
+    path = save_traceback(exc)
+    saved = f"the traceback is in {path}" if path else "the traceback could not be saved"
+    return (
+        f"internal error ({what.splitlines()[0] if what else type(exc).__name__}); this is a "
+        f"bug in dadyn or a plugin, not in your input: {saved}; please report it with that "
+        f"file at {REPORT_AT}"
+    )
+
+
+def _version() -> str:
+    from dadyn import __version__
+
+    return __version__
 
 
 def _one_line_warnings(previous: Callable[..., None]) -> Callable[..., None]:
@@ -97,7 +146,9 @@ def _one_line_warnings(previous: Callable[..., None]) -> Callable[..., None]:
         file: TextIO | None = None,
         line: str | None = None,
     ) -> None:
-        if category.__module__.split(".")[0] == "dadyn":
+        if issubclass(category, Notice):
+            typer.echo(f"note: {message}", err=True)
+        elif category.__module__.split(".")[0] == "dadyn":
             typer.echo(f"warning: {message}", err=True)
         else:
             previous(message, category, filename, lineno, file, line)
@@ -118,12 +169,15 @@ class ErrorReportingGroup(TyperGroup):
         except KeyboardInterrupt as exc:
             typer.echo(str(exc) if isinstance(exc, Interrupted) else "interrupted", err=True)
             raise typer.Exit(INTERRUPTED_EXIT) from None
+        except (typer.Exit, typer.Abort, TyperException):
+            raise
         except Exception as exc:
             if isinstance(exc, OSError):
                 message = os_error_message(exc)
             elif is_user_error(exc):
                 message = str(exc)
             else:
-                raise
+                typer.echo(f"error: {internal_error_message(exc)}", err=True)
+                raise typer.Exit(INTERNAL_EXIT) from None
             typer.echo(f"error: {message}", err=True)
             raise typer.Exit(1) from None

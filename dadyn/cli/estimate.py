@@ -12,7 +12,10 @@ import typer
 from dadyn.cli.errors import CliError
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from dadyn.export.estimate import Estimate
+    from dadyn.export.estimator import Estimator
     from dadyn.export.metadata import ExportMeta
 
 
@@ -54,6 +57,20 @@ def estimate(
     ] = None,
     max_gap: Annotated[int, typer.Option(help="Samples a missing sensor value is held for.")] = 5,
     force: Annotated[bool, typer.Option(help="Replace --out and the plot.")] = False,
+    robot: Annotated[
+        str | None,
+        typer.Option(
+            help="The robot that recorded the log, checked against its descriptor (default: "
+            "the model's; a log whose sidecar names another robot is refused without it)."
+        ),
+    ] = None,
+    fuse: Annotated[
+        bool,
+        typer.Option(
+            help="Also run the fused-odometry filter (docs/odometry.md) and write its track "
+            "(x, y, depth, heading, variances) beside --out, as *_fused.csv|parquet."
+        ),
+    ] = False,
 ) -> None:
     """Estimate (vx, vy, wz) for every sample of a log; score and dead-reckon when it can."""
     from dadyn.export.estimate import estimate_log, plot_track, read_log, write_estimate
@@ -62,7 +79,8 @@ def estimate(
     if max_gap < 0:
         raise CliError(f"--max-gap must be at least 0 samples, got {max_gap}")
     est = Estimator.load(file, max_gap=max_gap)
-    result = estimate_log(est, read_log(input_log, mapping))
+    log = read_log(input_log, mapping)
+    result = estimate_log(est, log, robot=robot)
     write_estimate(result, out, force=force)
     n = len(result.table())
     typer.echo(f"{n} of {len(result.time)} samples estimated by {est.meta.model!r}: {out}")
@@ -77,4 +95,33 @@ def estimate(
         typer.echo(
             f"dead reckoning: final position error {track.final_error_pct:.2f} %, mean "
             f"{track.mean_error_pct:.2f} % of {track.distance:.2f} m travelled; plot: {where}"
+        )
+    if fuse:
+        _fuse(log.table, result, est, out, robot or est.meta.robot, str(input_log), force)
+
+
+def _fuse(
+    table: pd.DataFrame,
+    result: Estimate,
+    est: Estimator,
+    out: Path,
+    robot: str,
+    log: str,
+    force: bool,
+) -> None:
+    """``--fuse``: the estimates through the fused-odometry filter, beside ``out``."""
+    from dadyn.export.dead_reckoning import fuse_estimates
+
+    where = out.with_name(out.stem + "_fused" + out.suffix)
+    cols = list(est.meta.output_columns)
+    path, scored, _ = fuse_estimates(
+        table, result.velocity, cols, robot, log=log, out=where, force=force
+    )
+    typer.echo(f"fused odometry (docs/odometry.md): {path}")
+    if scored is not None:
+        t = scored.track
+        typer.echo(
+            f"fused: final position error {t.final_error_pct:.2f} %, mean "
+            f"{t.mean_error_pct:.2f} %; NEES in the 95 % band at "
+            f"{100 * scored.nees_in_band:.0f} % of the posed samples"
         )

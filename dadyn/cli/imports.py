@@ -1,28 +1,68 @@
 """``dadyn import FORMAT INPUT --mapping MAP.toml --out DIR``: lab logs → canonical recordings,
-one command per entry of :data:`dadyn.importers.pipeline.FORMATS`, with the import report
-printed as a table on a wide console and as a compact summary on a narrow one or a pipe."""
+one command per installed input format (the ``formats`` plugin group, built when the command is
+asked for), with the import report printed as a table on a wide console and as a compact
+summary on a narrow one or a pipe."""
 
 # No ``from __future__ import annotations``: each command's INPUT argument is built from its
-# format's entry, so typer must see the annotation as an object, not as a string.
+# format's class, so typer must see the annotation as an object, not as a string.
 
 from enum import StrEnum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
 from rich.markup import escape
-from rich.measure import Measurement
-from rich.table import Table
+from typer.core import TyperGroup
 
-from dadyn.atomic import output_lock
 from dadyn.cli.console import console
-from dadyn.importers.pipeline import FORMATS, InputFormat
-from dadyn.importers.report import ColumnReport, ImportReport
+
+if TYPE_CHECKING:
+    from rich.table import Table
+    from typer._click import Command
+
+    from dadyn.importers.format import InputFormat
+    from dadyn.importers.report import ColumnReport, ImportReport
+
+
+class FormatGroup(TyperGroup):
+    """``dadyn import``: a command for each installed input format, looked up in the
+    ``formats`` registry when asked for, so that ``dadyn --help`` imports no format.
+
+    A format whose plugin fails to load is still listed; running it prints the plugin's
+    error (``dadyn plugins doctor`` checks every plugin).
+    """
+
+    def list_commands(self, ctx: Any) -> list[str]:
+        from dadyn.registry import registry
+
+        return [*super().list_commands(ctx), *registry("formats").names()]
+
+    def get_command(self, ctx: Any, cmd_name: str) -> Any:
+        from dadyn.registry import PluginError, PluginLoadError, registry
+
+        command = super().get_command(ctx, cmd_name)
+        if command is not None or cmd_name not in registry("formats").names():
+            return command
+        try:
+            command = format_command(cmd_name, registry("formats").load(cmd_name))
+        except PluginError as exc:
+            command = _broken_command(cmd_name, exc)
+        except (AttributeError, TypeError) as exc:
+            broken = PluginLoadError(
+                f"formats plugin {cmd_name!r} is broken: {exc}; dadyn.testing.check_format "
+                "lists what a format declares"
+            )
+            command = _broken_command(cmd_name, broken)
+        self.add_command(command, cmd_name)
+        return command
+
 
 import_app = typer.Typer(
-    help="Import lab logs (CSV, Parquet, ROS 1/2 bags, MCAP files) as canonical recordings.",
+    help="Import lab logs (CSV, Parquet, ROS 1/2 bags, MCAP files, a plugin's format) as "
+    "canonical recordings.",
     no_args_is_help=True,
+    cls=FormatGroup,
 )
 
 _COMPACT_COUNTS = ("in", "missing", "filled", "NaN out")
@@ -45,15 +85,17 @@ class LabelChoice(StrEnum):
     fused = "fused"
 
 
-def _title(report: ImportReport) -> str:
+def _title(report: "ImportReport") -> str:
     return (
         f"{report.recording_id}: {report.rows_in} rows in, {report.rows_out} rows out at "
         f"{report.sample_rate:g} Hz"
     )
 
 
-def report_table(report: ImportReport) -> Table:
+def report_table(report: "ImportReport") -> "Table":
     """The import report as a rich table: one row per canonical column, every count."""
+    from rich.table import Table
+
     table = Table(title=escape(_title(report)))
     for col in ("column", "source", "kind", "rate in [Hz]"):
         table.add_column(col)
@@ -85,12 +127,12 @@ def _compact_line(cells: tuple[str, ...], source: str, width: int) -> str:
     return (head + source).rstrip()
 
 
-def report_lines(report: ImportReport, width: int) -> list[str]:
+def report_lines(report: "ImportReport", width: int) -> list[str]:
     """The import report in lines of at most ``width`` characters: per column its kind, the
     samples in, missing in, filled and NaN out, and its source (cut to fit); the other counts
     are in ``<id>.import.json``."""
 
-    def cells(c: ColumnReport) -> tuple[str, ...]:
+    def cells(c: "ColumnReport") -> tuple[str, ...]:
         counts = (c.samples_in, c.missing_in, c.filled, c.nan_out)
         return (c.column, c.kind, *map(str, counts))
 
@@ -100,8 +142,10 @@ def report_lines(report: ImportReport, width: int) -> list[str]:
     return lines
 
 
-def print_report(report: ImportReport, out: Console) -> None:
+def print_report(report: "ImportReport", out: Console) -> None:
     """The full table where it fits the console's width, else the compact lines."""
+    from rich.measure import Measurement
+
     table = report_table(report)
     natural = Measurement.get(out, out.options.update_width(_UNLIMITED), table).maximum
     if natural <= out.width:
@@ -123,6 +167,7 @@ def _run(
     table_format: TableChoice,
     labels: LabelChoice | None = None,
 ) -> None:
+    from dadyn.atomic import output_lock
     from dadyn.importers import import_log
 
     with output_lock(out):
@@ -176,8 +221,9 @@ LabelsOpt = Annotated[
 ]
 
 
-def _add_command(name: str, fmt: InputFormat) -> None:
-    """Register ``dadyn import <name>`` for one input format."""
+def format_command(name: str, fmt: "type[InputFormat]") -> "Command":
+    """``dadyn import <name>`` for one input format class: its metavar and help from the
+    class, the options every format shares."""
 
     def command(
         source: Annotated[Path, typer.Argument(metavar=fmt.argument, help=fmt.argument_help)],
@@ -193,8 +239,19 @@ def _add_command(name: str, fmt: InputFormat) -> None:
         _run(name, source, mapping, out, robot, recording_id, split, force, table_format, labels)
 
     command.__doc__ = fmt.help
-    import_app.command(name)(command)
+    single = typer.Typer(add_completion=False)
+    single.command(name)(command)
+    return typer.main.get_command(single)
 
 
-for _name, _fmt in FORMATS.items():
-    _add_command(_name, _fmt)
+def _broken_command(name: str, error: Exception) -> "Command":
+    """A command for a format whose plugin fails to load: running it raises the error."""
+
+    def command() -> None:
+        raise error
+
+    command.__doc__ = f"(fails to load; run dadyn plugins doctor) {error}"
+    single = typer.Typer(add_completion=False)
+    settings = {"ignore_unknown_options": True, "allow_extra_args": True}
+    single.command(name, context_settings=settings)(command)
+    return typer.main.get_command(single)

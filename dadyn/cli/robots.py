@@ -7,11 +7,12 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
-from rich.table import Table
 
 from dadyn.cli.console import console
 
 if TYPE_CHECKING:
+    from rich.table import Table
+
     from dadyn.robot import RobotDescriptor
 
 robots_app = typer.Typer(help="Inspect robot descriptors.", no_args_is_help=True)
@@ -29,6 +30,8 @@ def _fmt_range(r: tuple[float, float]) -> str:
 
 
 def _body_table(d: RobotDescriptor) -> Table:
+    from rich.table import Table
+
     body = Table(title=f"{d.name}: {d.description}")
     body.add_column("figure")
     body.add_column("value", justify="right")
@@ -45,6 +48,8 @@ def _body_table(d: RobotDescriptor) -> Table:
 
 def _fin_tables(d: RobotDescriptor) -> tuple[Table, Table]:
     """The fins' geometry, and their command ranges."""
+    from rich.table import Table
+
     geometry = Table(title="fins: geometry (body frame x fwd, y left, z up)")
     for col in ("fin", "role", "root [m]", "shaft", "thrust ref", "S [m²]", "L_f [m]", "c [m]"):
         geometry.add_column(escape(col), no_wrap=True)
@@ -72,6 +77,8 @@ def _fin_tables(d: RobotDescriptor) -> tuple[Table, Table]:
 
 
 def _sensor_table(d: RobotDescriptor) -> Table:
+    from rich.table import Table
+
     sensors = Table(title="sensors")
     for col in ("sensor", "figure", "value", "meaning"):
         sensors.add_column(col)
@@ -89,6 +96,8 @@ def _sensor_table(d: RobotDescriptor) -> Table:
 
 
 def _ratio_table(d: RobotDescriptor, other: RobotDescriptor) -> Table:
+    from rich.table import Table
+
     ratios = d.scale_ratios(other)
     table = Table(title=f"scale ratios {d.name} / {other.name}")
     table.add_column("ratio")

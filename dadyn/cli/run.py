@@ -8,11 +8,11 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from dadyn.atomic import output_lock
-from dadyn.cli.console import console
+from dadyn.cli.console import command_seconds, console
 from dadyn.cli.errors import CliError, Interrupted
-from dadyn.cli.progress import RichReporter
 
 if TYPE_CHECKING:
+    from dadyn.cli.progress import RichReporter
     from dadyn.experiment import ExperimentConfig, Results
 
 ConfigOpt = Annotated[
@@ -40,6 +40,30 @@ ScoreAgainstOpt = Annotated[
         "or truth (true_* columns). Every yardstick the test recordings have is saved."
     ),
 ]
+PresetOpt = Annotated[
+    str | None,
+    typer.Option(
+        help="A named, complete configuration to start from (a dadyn.presets plugin: paper, "
+        "the default; recommended, the best measured); --config, the flags and -o apply on "
+        "top. dadyn plugins show NAME says what one sets."
+    ),
+]
+PrintConfigOpt = Annotated[
+    bool,
+    typer.Option(
+        "--print-config",
+        help="Print the resolved experiment config (YAML, which --config reads) and exit.",
+    ),
+]
+
+
+def print_config(config: ExperimentConfig) -> None:
+    """The resolved config as YAML on stdout, for ``--print-config``."""
+    import yaml
+
+    typer.echo(yaml.safe_dump(config.model_dump(mode="json"), sort_keys=False), nl=False)
+
+
 ResumeOpt = Annotated[
     bool,
     typer.Option(
@@ -55,13 +79,15 @@ def _run_dir(
     """The run folder and the two robots' display names; refuses a folder with a complete
     run (an interrupted run's folder, without the completion marker, is rewritten, or
     continued with ``resume``)."""
+    from dadyn.experiment.run_name import default_run_name
     from dadyn.folder_robot import resolve_robot, robot_label
+    from dadyn.names import safe_name
     from dadyn.report.run_folder import is_complete
 
     src = robot_label(cfg.source.name, resolve_robot(cfg.source.name, cfg.source.params))
     tgt = robot_label(cfg.target.name, resolve_robot(cfg.target.name, cfg.target.params))
-    run_dir = out or Path("runs") / (
-        f"{src}-to-{tgt}-{cfg.aligner.name}-{cfg.encoder.name}-seed{cfg.seed}"
+    run_dir = out or Path("runs") / safe_name(
+        "run folder name", default_run_name(cfg, src, tgt), "--source/--target", None
     )
     if resume and force:
         raise CliError(
@@ -73,7 +99,10 @@ def _run_dir(
             "to overwrite it"
         )
     if not force and is_complete(run_dir):
-        raise FileExistsError(f"{run_dir} already holds results; pass --force to overwrite")
+        raise FileExistsError(
+            f"{run_dir} already holds the results of this configuration; --out NEW_FOLDER "
+            "keeps them and writes elsewhere, --force retrains and overwrites them"
+        )
     return run_dir, src, tgt
 
 
@@ -204,6 +233,7 @@ def run(
     score_against: ScoreAgainstOpt = "labels",
     out: Annotated[Path | None, typer.Option(help="Run folder (default runs/<names>).")] = None,
     config: ConfigOpt = None,
+    preset: PresetOpt = None,
     override: Annotated[
         list[str] | None,
         typer.Option("-o", "--override", help="key=value, e.g. -o train.lambda_dyn=0"),
@@ -211,14 +241,12 @@ def run(
     cache_dir: CacheOpt = None,
     force: Annotated[bool, typer.Option(help="Overwrite results in the run folder.")] = False,
     resume: ResumeOpt = False,
+    print_config_only: PrintConfigOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Train the paper's five models and score them on the target's test recordings."""
-    import time
-
     from dadyn.config_file import experiment_config
     from dadyn.evaluate import check_yardstick
-    from dadyn.report.run_folder import write_run
 
     check_yardstick(score_against)
     flags = {
@@ -235,7 +263,28 @@ def run(
         "target_labels.val_minutes": target_val_minutes,
         "rows": rows,
     }
-    cfg = experiment_config(config, flags, override or [], cache_dir=cache_dir)
+    cfg = experiment_config(config, flags, override or [], cache_dir=cache_dir, preset=preset)
+    if print_config_only:
+        print_config(cfg)
+        return
+    _run_and_print(cfg, out, force=force, resume=resume, quiet=quiet, score_against=score_against)
+
+
+def _run_and_print(
+    cfg: ExperimentConfig,
+    out: Path | None,
+    *,
+    force: bool,
+    resume: bool,
+    quiet: bool,
+    score_against: str,
+) -> None:
+    """Train and score ``cfg`` into its run folder, then print the table and the folder."""
+    import time
+
+    from dadyn.cli.progress import RichReporter
+    from dadyn.report.run_folder import write_run
+
     run_dir, src_label, tgt_label = _run_dir(cfg, out, force, resume)
     started = time.perf_counter()
     reporter = RichReporter(console, quiet=quiet)
@@ -249,6 +298,9 @@ def run(
     except KeyboardInterrupt:
         raise _interrupted(reporter, run_dir, writing) from None
     _print_results(
-        results, run_dir, f"{src_label} → {tgt_label} ({cfg.aligner.name})", score_against
+        results,
+        run_dir,
+        f"{src_label} → {tgt_label} ({cfg.aligner.name}, {cfg.scaler.name} scaling)",
+        score_against,
     )
-    console.print(f"results in {run_dir}/ ({wall:.0f} s)", soft_wrap=True)
+    console.print(f"results in {run_dir}/ ({command_seconds():.0f} s)", soft_wrap=True)

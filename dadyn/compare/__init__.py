@@ -37,51 +37,122 @@ From the cells' ``results.csv`` the comparison writes (:mod:`dadyn.compare.outpu
   aligner's own cell, through :meth:`Aligner.measure` (for DANN, whose loss is its own
   discriminator's, the balanced accuracy of a freshly trained domain classifier: 0.5 when the
   robots cannot be told apart).
+
+The names below are imported on first use, so that importing one step (e.g.
+:mod:`dadyn.compare.presets`) does not pull in the analysis, the executor or the plots.
+:func:`plan` alone is bound at import: the submodule of the same name would otherwise shadow
+it once any step imports that submodule.
 """
 
-from dadyn.compare.analyse import (
-    ALPHA,
-    BOOTSTRAP_SEED,
-    CRITERION,
-    KEYS,
-    MAX_LATENTS,
-    PAIRED_COLUMNS,
-    PAIRED_TEST,
-    ZERO_SHOT,
-    aligner_measure,
-    best_combination,
-    best_line,
-    cell_results,
-    divergence_table,
-    paired_differences,
-    paired_stats,
-    paired_table,
-    recording_scores,
-    summary_table,
-)
-from dadyn.compare.execute import CellStatus, CompareResult, is_finished, run_compare
-from dadyn.compare.plan import (
-    ABLATIONS,
-    DEFAULT_REFERENCE,
-    FULL,
-    MAX_CELLS,
-    Cell,
-    CompareError,
-    CompareGrid,
-    cell_dir,
-    grid_points,
-    is_ablation,
-    plan,
-    reference_aligner,
-    variant_name,
-)
-from dadyn.compare.presets import DEFAULT_PRESET, PRESETS, Preset, resolve_axes
-from dadyn.compare.selection import (
-    SELECTION_FILE,
-    selection_ranks,
-    selection_table,
-)
-from dadyn.compare.sensitivity import sensitivity_table, swept_keys
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from dadyn.compare.plan import plan
+
+if TYPE_CHECKING:
+    from dadyn.compare.analyse import (
+        ALPHA,
+        BOOTSTRAP_SEED,
+        CRITERION,
+        KEYS,
+        MAX_LATENTS,
+        PAIRED_COLUMNS,
+        PAIRED_TEST,
+        ZERO_SHOT,
+        aligner_measure,
+        best_combination,
+        best_line,
+        cell_results,
+        divergence_table,
+        paired_differences,
+        paired_stats,
+        paired_table,
+        recording_scores,
+        summary_table,
+    )
+    from dadyn.compare.execute import (
+        CellStatus,
+        CompareResult,
+        is_finished,
+        run_compare,
+    )
+    from dadyn.compare.plan import (
+        ABLATIONS,
+        DEFAULT_REFERENCE,
+        FULL,
+        MAX_CELLS,
+        Cell,
+        CompareError,
+        CompareGrid,
+        cell_dir,
+        grid_points,
+        is_ablation,
+        reference_aligner,
+        variant_name,
+    )
+    from dadyn.compare.presets import (
+        DEFAULT_PRESET,
+        PRESETS,
+        Preset,
+        resolve_axes,
+    )
+    from dadyn.compare.selection import (
+        SELECTION_FILE,
+        selection_ranks,
+        selection_table,
+    )
+    from dadyn.compare.sensitivity import (
+        sensitivity_table,
+        swept_keys,
+    )
+
+_EXPORTS: dict[str, str] = {
+    "ALPHA": "dadyn.compare.analyse",
+    "BOOTSTRAP_SEED": "dadyn.compare.analyse",
+    "CRITERION": "dadyn.compare.analyse",
+    "KEYS": "dadyn.compare.analyse",
+    "MAX_LATENTS": "dadyn.compare.analyse",
+    "PAIRED_COLUMNS": "dadyn.compare.analyse",
+    "PAIRED_TEST": "dadyn.compare.analyse",
+    "ZERO_SHOT": "dadyn.compare.analyse",
+    "aligner_measure": "dadyn.compare.analyse",
+    "best_combination": "dadyn.compare.analyse",
+    "best_line": "dadyn.compare.analyse",
+    "cell_results": "dadyn.compare.analyse",
+    "divergence_table": "dadyn.compare.analyse",
+    "paired_differences": "dadyn.compare.analyse",
+    "paired_stats": "dadyn.compare.analyse",
+    "paired_table": "dadyn.compare.analyse",
+    "recording_scores": "dadyn.compare.analyse",
+    "summary_table": "dadyn.compare.analyse",
+    "CellStatus": "dadyn.compare.execute",
+    "CompareResult": "dadyn.compare.execute",
+    "is_finished": "dadyn.compare.execute",
+    "run_compare": "dadyn.compare.execute",
+    "ABLATIONS": "dadyn.compare.plan",
+    "DEFAULT_REFERENCE": "dadyn.compare.plan",
+    "FULL": "dadyn.compare.plan",
+    "MAX_CELLS": "dadyn.compare.plan",
+    "Cell": "dadyn.compare.plan",
+    "CompareError": "dadyn.compare.plan",
+    "CompareGrid": "dadyn.compare.plan",
+    "cell_dir": "dadyn.compare.plan",
+    "grid_points": "dadyn.compare.plan",
+    "is_ablation": "dadyn.compare.plan",
+    "reference_aligner": "dadyn.compare.plan",
+    "variant_name": "dadyn.compare.plan",
+    "DEFAULT_PRESET": "dadyn.compare.presets",
+    "PRESETS": "dadyn.compare.presets",
+    "Preset": "dadyn.compare.presets",
+    "resolve_axes": "dadyn.compare.presets",
+    "SELECTION_FILE": "dadyn.compare.selection",
+    "selection_ranks": "dadyn.compare.selection",
+    "selection_table": "dadyn.compare.selection",
+    "sensitivity_table": "dadyn.compare.sensitivity",
+    "swept_keys": "dadyn.compare.sensitivity",
+}
 
 __all__ = [
     "ABLATIONS",
@@ -129,3 +200,16 @@ __all__ = [
     "swept_keys",
     "variant_name",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'dadyn.compare' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})

@@ -41,8 +41,9 @@ from dadyn.data.dataset import TransferDataset
 from dadyn.evaluate import check_yardstick, require_yardstick, yardsticks_of
 from dadyn.execution import DEFAULT_EXECUTOR, Executor, Tally, create_executor
 from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
+from dadyn.integrity import COMPLETE_FILE, marker_problem, warn_changed
 from dadyn.progress import NullReporter, Reporter
-from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES, is_complete, write_run
+from dadyn.report.run_folder import RESULT_FILES, write_run
 
 CellStatus = Literal["skipped", "ran", "rerun", "failed"]
 
@@ -73,18 +74,34 @@ class CompareResult:
         return sum(1 for s in self.status.values() if s == status)
 
 
-def is_finished(out: Path, cell: Cell) -> bool:
-    """Whether the cell's run folder holds a complete run (every result file, the selection
-    inputs, and the completion marker written after them), written under its config."""
-    folder = cell_dir(out, cell)
-    files = (*RESULT_FILES, SELECTION_FILE)
-    if not is_complete(folder) or not all((folder / f).is_file() for f in files):
-        return False
+def _files_problem(out: Path, cell: Cell) -> str | None:
+    """Why the cell's folder is not complete with unchanged files (None when it is): its
+    completion marker and every file it vouches for, each result file and the selection
+    inputs among them (:func:`~dadyn.integrity.marker_problem`)."""
+    return marker_problem(cell_dir(out, cell), (*RESULT_FILES, SELECTION_FILE))
+
+
+def finished_problem(out: Path, cell: Cell) -> str | None:
+    """Why the cell's run folder does not hold a complete run written under its config, in
+    words (None when it does): its files unchanged since written, and the manifest's config
+    the cell's."""
+    problem = _files_problem(out, cell)
+    if problem is not None:
+        return problem
+    manifest_file = cell_dir(out, cell) / "manifest.json"
     try:
-        manifest = json.loads((folder / "manifest.json").read_text())
-    except (OSError, json.JSONDecodeError):
-        return False
-    return isinstance(manifest, dict) and manifest.get("config") == cell.config_json()
+        manifest = json.loads(manifest_file.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return f"{manifest_file} cannot be read"
+    if not isinstance(manifest, dict) or manifest.get("config") != cell.config_json():
+        return f"{manifest_file} holds another config"
+    return None
+
+
+def is_finished(out: Path, cell: Cell) -> bool:
+    """Whether the cell's run folder holds a complete, unchanged run written under its config
+    (:func:`finished_problem`)."""
+    return finished_problem(out, cell) is None
 
 
 TRACEBACK_FILE = "traceback.txt"
@@ -144,7 +161,7 @@ def _train_cell(
     (folder / COMPLETE_FILE).unlink(missing_ok=True)
     (folder / TRACEBACK_FILE).unlink(missing_ok=True)
     write_selection_inputs(results.selection_inputs, folder)
-    write_run(results, folder, force=True, wall_time=wall)
+    write_run(results, folder, force=True, wall_time=wall, render=False)
     return wall
 
 
@@ -188,9 +205,14 @@ def _run_cells(
 
 
 def _zero_shot_rmse(out: Path, cell: Cell) -> dict[str, float]:
-    table = pd.read_csv(cell_dir(out, cell) / "results.csv")
-    row = table[table["model"] == ZERO_SHOT]
-    return {f"{ZERO_SHOT} RMSE vx": float(row["rmse_vx"].iloc[0])} if len(row) else {}
+    """The cell's zero-shot RMSE vx for the progress line (none when its table cannot be
+    read: the check after the last cell reports that)."""
+    try:
+        table = pd.read_csv(cell_dir(out, cell) / "results.csv")
+        row = table[table["model"] == ZERO_SHOT]
+        return {f"{ZERO_SHOT} RMSE vx": float(row["rmse_vx"].iloc[0])} if len(row) else {}
+    except (OSError, ValueError, KeyError):
+        return {}
 
 
 def _check_cells(cells: Sequence[Cell], workers: int | None) -> None:
@@ -253,35 +275,84 @@ def run_compare(
     runner = create_executor(executor, executor_params, workers=workers)
     reporter = reporter or NullReporter()
     out.mkdir(parents=True, exist_ok=True)
+    status, todo = _plan_status(out, cells)
+    errors: dict[str, str] = {}
+    with contextlib.ExitStack() as stack:
+        if todo:
+            stack.enter_context(runner)
+            _execute(todo, out, runner, reporter, status, errors)
+        else:
+            reporter.start("cells", 0)
+            reporter.end("cells")
+        lost = _lost(out, cells, status)
+        if lost:
+            if not todo:
+                stack.enter_context(runner)
+            for cell, problem in lost:
+                warn_changed(cell.key, problem)
+                status[cell.key] = "rerun"
+            _execute([c for c, _ in lost], out, runner, reporter, status, errors)
+    return _analyse(out, list(cells), status, errors, ref, reporter, score_against)
+
+
+def _plan_status(out: Path, cells: Sequence[Cell]) -> tuple[dict[str, CellStatus], list[Cell]]:
+    """Each cell's status before any runs (skipped when finished, else ran or rerun) and the
+    cells to run; a finished cell whose files changed or vanished (not one whose config
+    changed) is said, as one :class:`~dadyn.integrity.CellChangedWarning`, to run again."""
     status: dict[str, CellStatus] = {}
     todo: list[Cell] = []
     for cell in cells:
-        if is_finished(out, cell):
+        folder = cell_dir(out, cell)
+        if finished_problem(out, cell) is None:
             status[cell.key] = "skipped"
+            continue
+        changed = _files_problem(out, cell)
+        if changed is not None and (folder / COMPLETE_FILE).is_file():
+            warn_changed(cell.key, changed)
+        todo.append(cell)
+        status[cell.key] = "rerun" if (folder / "results.json").exists() else "ran"
+    return status, todo
+
+
+def _execute(
+    todo: Sequence[Cell],
+    out: Path,
+    runner: Executor,
+    reporter: Reporter,
+    status: dict[str, CellStatus],
+    errors: dict[str, str],
+) -> None:
+    """Run ``todo`` on the started ``runner`` as one ``cells`` stage, recording each failure
+    in ``status`` and ``errors``."""
+    tally = Tally(len(todo), runner.slots(len(todo)))
+
+    def done(cell: Cell, exc: BaseException | None) -> None:
+        if exc is not None:
+            status[cell.key] = "failed"
+            errors[cell.key] = f"{type(exc).__name__}: {exc}"
+            reporter.advance("cells", tally.end(False))
         else:
-            todo.append(cell)
-            status[cell.key] = "rerun" if (cell_dir(out, cell) / "results.json").exists() else "ran"
-    errors: dict[str, str] = {}
-    if not todo:
-        reporter.start("cells", 0)
-        reporter.end("cells")
-    else:
-        with runner:
-            tally = Tally(len(todo), runner.slots(len(todo)))
+            errors.pop(cell.key, None)
+            reporter.advance("cells", {**tally.end(True), **_zero_shot_rmse(out, cell)})
 
-            def done(cell: Cell, exc: BaseException | None) -> None:
-                if exc is not None:
-                    status[cell.key] = "failed"
-                    errors[cell.key] = f"{type(exc).__name__}: {exc}"
-                    reporter.advance("cells", tally.end(False))
-                else:
-                    reporter.advance("cells", {**tally.end(True), **_zero_shot_rmse(out, cell)})
+    datasets = _load_datasets(todo)
+    reporter.start("cells", len(todo))
+    _run_cells(todo, out, runner, datasets, done)
+    reporter.end("cells")
 
-            datasets = _load_datasets(todo)
-            reporter.start("cells", len(todo))
-            _run_cells(todo, out, runner, datasets, done)
-            reporter.end("cells")
-    return _analyse(out, list(cells), status, errors, ref, reporter, score_against)
+
+def _lost(
+    out: Path, cells: Sequence[Cell], status: dict[str, CellStatus]
+) -> list[tuple[Cell, str]]:
+    """The cells counted as done (skipped, ran or rerun) that are no longer finished, each
+    with why."""
+    lost = []
+    for cell in cells:
+        if status[cell.key] != "failed":
+            problem = finished_problem(out, cell)
+            if problem is not None:
+                lost.append((cell, problem))
+    return lost
 
 
 def _analyse(
@@ -294,8 +365,12 @@ def _analyse(
     yardstick: str = "labels",
 ) -> CompareResult:
     """Analyse the finished cells and write every output of the comparison, ranked against
-    ``yardstick``."""
-    finished = [c for c in cells if status[c.key] != "failed" and is_finished(out, c)]
+    ``yardstick``; a cell counted as done that is no longer finished is failed, never left
+    out of the tables unsaid."""
+    for cell, problem in _lost(out, cells, status):
+        status[cell.key] = "failed"
+        errors[cell.key] = f"its run folder changed after it finished: {problem}"
+    finished = [c for c in cells if status[c.key] != "failed"]
     table = summary_table(out, finished)
     if finished:
         require_yardstick(yardsticks_of(table, "_mean"), yardstick, what="the comparison's cells")

@@ -21,8 +21,9 @@ from typing import Any
 from pydantic import ValidationError
 
 from dadyn.config_file import ConfigFileError, apply_overrides, validation_message
-from dadyn.errors import validation_issues
+from dadyn.errors import DadynError, validation_issues
 from dadyn.experiment import ExperimentConfig, resolve_config
+from dadyn.names import safe_name
 from dadyn.registry import PluginConfigError, registry
 
 ABLATIONS: dict[str, tuple[str, str]] = {
@@ -45,7 +46,7 @@ GridAxes = tuple[tuple[str, tuple[Any, ...]], ...]
 """Swept keys in order, each with its values (a value's text is parsed as an override's)."""
 
 
-class CompareError(ValueError):
+class CompareError(DadynError):
     """A comparison that cannot be planned or run (bad grid, overrides, plugin parameters,
     worker count or data)."""
 
@@ -136,9 +137,11 @@ class Cell:
     @property
     def key(self) -> str:
         """The cell's folder name under ``<out>/cells`` (characters other than letters,
-        digits and ``._=,+-`` of a swept value become ``_``)."""
+        digits and ``._=,+-`` of a swept value become ``_``; a name that could still leave
+        the folder, :func:`dadyn.names.safe_name`, is refused)."""
         mid = "" if self.variant == FULL else f"-{_UNSAFE.sub('_', self.variant)}"
-        return f"{self.aligner}-{self.encoder}{mid}-seed{self.seed}"
+        key = f"{self.aligner}-{self.encoder}{mid}-seed{self.seed}"
+        return safe_name("compare cell name", key, "the grid's aligners, encoders and values")
 
     @property
     def ablated(self) -> bool:
@@ -276,6 +279,8 @@ def grid_points(grid: CompareGrid) -> list[tuple[tuple[str, str], ...]]:
 def _check_size(grid: CompareGrid, n_combos: int, n_points: int) -> None:
     if isinstance(grid.max_cells, bool) or not isinstance(grid.max_cells, int):
         raise CompareError(f"max_cells must be a whole number, got {grid.max_cells!r}")
+    if grid.max_cells < 1:
+        raise CompareError(f"--max-cells must be at least 1, got {grid.max_cells}")
     n = (n_combos + len(grid.ablations)) * n_points * grid.seeds
     if n == 0:
         raise CompareError("the grid has no cell to run")

@@ -18,6 +18,7 @@ from dadyn.data.recording import Recording, Split
 from dadyn.data.scaler import Scaler, ScalerInput, Scaling
 from dadyn.data.schema import POSE_COLUMNS, REFERENCE_COLUMNS, TRUTH_COLUMNS, count_fins
 from dadyn.data.windows import WindowConfig, WindowSet, make_window_set
+from dadyn.errors import DadynError
 from dadyn.robot import RobotDescriptor
 
 SPLITS: tuple[Split, ...] = ("train", "val", "test")
@@ -59,14 +60,18 @@ class TransferDataset:
 
 def _track_columns(recording: Recording) -> pd.DataFrame | None:
     """The columns of ``recording`` a dead-reckoned track is drawn from: ``time``, ``yaw``,
-    the camera poses and the simulator's true velocity where all three are recorded; None
-    without a heading or poses."""
+    the camera poses, the simulator's true velocity where all three are recorded, and
+    ``gyro_y``, ``gyro_z``, ``roll``, ``pitch`` and ``pressure`` (what the fused-odometry
+    filter propagates and updates with) where recorded; None without a heading or poses."""
     cols = recording.table.columns
     need = ["time", "yaw", *POSE_COLUMNS]
     if not all(c in cols for c in need):
         return None
     truth = list(TRUTH_COLUMNS) if all(c in cols for c in TRUTH_COLUMNS) else []
-    return recording.table[need + truth].reset_index(drop=True).copy()
+    filter_inputs = [c for c in ("gyro_y", "gyro_z", "roll", "pitch", "pressure") if c in cols]
+    # in the order tracks.npz reads them back (dadyn.report.saved: the rest alphabetically)
+    extra = sorted(truth + filter_inputs)
+    return recording.table[need + extra].reset_index(drop=True).copy()
 
 
 def _references(recordings: list[Recording]) -> dict[str, list[np.ndarray]]:
@@ -83,14 +88,14 @@ def _by_split(recordings: list[Recording], robot: str) -> dict[str, list[Recordi
     out: dict[str, list[Recording]] = {s: [] for s in SPLITS}
     for rec in recordings:
         if rec.meta.split is None:
-            raise ValueError(
+            raise DadynError(
                 f"robot {robot!r}: recording {rec.recording_id!r} has no split hint "
                 "(train/val/test) in its sidecar"
             )
         out[rec.meta.split].append(rec)
     missing = [s for s in SPLITS if not out[s]]
     if missing:
-        raise ValueError(f"robot {robot!r} has no {'/'.join(missing)} recording(s)")
+        raise DadynError(f"robot {robot!r} has no {'/'.join(missing)} recording(s)")
     return out
 
 
@@ -118,7 +123,7 @@ def _scalings(
     src, tgt = scaler.fit(inputs[0], inputs[1])
     for d, fitted in enumerate((src, tgt)):
         if fitted.n_features != len(f_names):
-            raise ValueError(
+            raise DadynError(
                 f"scaler {scaler.name!r} gave robot {names[d]!r} a scaling of "
                 f"{fitted.n_features} features, expected {len(f_names)}"
             )
@@ -148,7 +153,7 @@ def build_dataset(
     }
     for d, counts in fins.items():
         if len(counts) != 1:
-            raise ValueError(f"robot {names[d]!r}: recordings disagree on fin count {counts}")
+            raise DadynError(f"robot {names[d]!r}: recordings disagree on fin count {counts}")
     n_src, n_tgt = fins[0].pop(), fins[1].pop()
     per_fin = {
         d: {"fin_freq" not in r.table.columns for rs in g.values() for r in rs}
@@ -159,7 +164,7 @@ def build_dataset(
     if f_src != f_tgt:
         only_src = sorted(set(f_src) - set(f_tgt))
         only_tgt = sorted(set(f_tgt) - set(f_src))
-        raise ValueError(
+        raise DadynError(
             f"robots {source_name!r} and {target_name!r} have different feature sets: "
             f"only {source_name}: {only_src}; only {target_name}: {only_tgt}. "
             "Map them onto one fin layout first."

@@ -19,7 +19,7 @@ import pandas as pd
 import pyarrow as pa
 from pydantic import ValidationError
 
-from dadyn.atomic import atomic_path, exists_error
+from dadyn.atomic import atomic_path, exists_error, file_problem
 from dadyn.data.ranges import RangeWarning
 from dadyn.data.recording import Recording, RecordingMeta
 from dadyn.data.validate import RecordingError, validate_recording
@@ -115,10 +115,11 @@ def read_sidecar(path: Path | str) -> RecordingMeta:
     """
     path = Path(path)
     source = str(path)
-    if not path.is_file():
-        raise RecordingError(
-            Issue(source, None, "sidecar is missing (every table needs <stem>.json)")
-        )
+    problem = file_problem(path, "sidecar")
+    if problem == "file not found":
+        problem = "sidecar is missing (every table needs <stem>.json)"
+    if problem is not None:
+        raise RecordingError(Issue(source, None, problem))
     try:
         data = json.loads(path.read_text(encoding="utf-8"), object_pairs_hook=_unique_keys)
     except _RepeatedKey as exc:
@@ -219,8 +220,8 @@ def _index_as_columns(table: pd.DataFrame) -> pd.DataFrame:
 
 def _read_table(path: Path) -> pd.DataFrame:
     kind = _table_format(path)
-    if not path.is_file():
-        raise RecordingError(Issue(str(path), None, "file not found"))
+    if (problem := file_problem(path, "recording's table")) is not None:
+        raise RecordingError(Issue(str(path), None, problem))
     try:
         if kind == "parquet":
             return _index_as_columns(pd.read_parquet(path, engine="pyarrow"))

@@ -26,6 +26,7 @@ from dadyn.data.schema import (
     known_columns,
 )
 from dadyn.errors import DadynError, Issue
+from dadyn.names import name_issue
 
 if TYPE_CHECKING:
     from dadyn.data.recording import Recording
@@ -380,6 +381,8 @@ def validate_recording(
         problems.append(_other_robot(meta_source, meta.robot, descriptor.name, robot_source))
     if not meta.recording_id.strip():
         problems.append(Issue(meta_source, None, "field 'recording_id' is empty"))
+    elif unsafe := name_issue("recording id", meta.recording_id, meta_source, "recording_id"):
+        problems.append(unsafe)
     if not rate_ok:
         message = f"field 'sample_rate' is {meta.sample_rate}, not finite"
         problems.append(Issue(meta_source, None, message))

@@ -13,13 +13,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import torch
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
+
+from dadyn.errors import DadynError
+from dadyn.plugin import CONFIG_RULES
 
 
 class WindowConfig(BaseModel):
     """How windows are cut (in samples)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = CONFIG_RULES
 
     length: int = Field(default=50, gt=1, description="samples per window T")
     stride: int = Field(default=5, gt=0, description="samples between window starts")
@@ -151,7 +154,7 @@ def make_window_set(
     for k, (s, rid) in enumerate(zip(samples, recording_ids, strict=True)):
         n = len(s)
         if n < span:
-            raise ValueError(
+            raise DadynError(
                 f"recording {rid!r} has {n} samples, fewer than one window plus horizon ({span})"
             )
         local = np.arange(0, n - span + 1, config.stride)
@@ -239,11 +242,11 @@ def label_budget(
     length = ws.config.length
     rate = sample_rate(ws)
     if minutes is not None and minutes < 0:
-        raise ValueError(f"{name}: the label budget must be ≥ 0 minutes, got {minutes}")
+        raise DadynError(f"{name}: the label budget must be ≥ 0 minutes, got {minutes}")
     total = sum(b - a for a, b in bounds)
     budget = total if minutes is None else min(math.floor(minutes * 60 * rate + 1e-6), total)
     if 0 < budget < length:
-        raise ValueError(
+        raise DadynError(
             f"{name}: a label budget of {minutes} min is {budget} samples, shorter than one "
             f"window ({length} samples, {length / rate:.2f} s); give at least that, or 0"
         )

@@ -33,6 +33,7 @@ from dadyn.experiment.context import (
 )
 from dadyn.experiment.row_set import RowSet, resolve_rows
 from dadyn.experiment.rows import (
+    ADAPTED,
     AE_JOINT_HEAD,
     AE_SOURCE_HEAD,
     AE_TARGET_HEAD,
@@ -46,11 +47,13 @@ from dadyn.experiment.rows import (
     SOURCE_ONLY,
     TARGET_ONLY,
     ZERO_SHOT,
+    AdapterRow,
     FineTuneRow,
     FittedRow,
     ProbeRow,
     RowSpec,
     SupervisedRow,
+    build_regressor,
 )
 from dadyn.experiment.run import (
     Results,
@@ -61,6 +64,7 @@ from dadyn.experiment.run import (
 )
 
 __all__ = [
+    "ADAPTED",
     "AE_JOINT_HEAD",
     "AE_SOURCE_HEAD",
     "AE_TARGET_HEAD",
@@ -81,6 +85,7 @@ __all__ = [
     "SOURCE_ONLY",
     "TARGET_ONLY",
     "ZERO_SHOT",
+    "AdapterRow",
     "Component",
     "Domain",
     "ExperimentConfig",
@@ -99,6 +104,7 @@ __all__ = [
     "TrainedAutoencoder",
     "apply_label_budget",
     "build_autoencoder",
+    "build_regressor",
     "label_scales",
     "load_dataset",
     "resolve_config",

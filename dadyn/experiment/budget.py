@@ -16,6 +16,7 @@ import torch
 
 from dadyn.data.dataset import TransferDataset
 from dadyn.data.windows import LabelSegment, WindowSet, label_budget, sample_rate
+from dadyn.errors import DadynError
 from dadyn.experiment.config import ExperimentConfig
 
 BUDGET_SPLITS: dict[str, tuple[str, int]] = {"train": ("minutes", 0), "val": ("val_minutes", 1)}
@@ -47,19 +48,24 @@ def check_budget(ws: WindowSet, minutes: float | None, *, robot: str, split: str
     if minutes is None:
         return
     words, flag = _SPLIT_WORDS[split], BUDGET_FLAGS[split]
+    if not math.isfinite(minutes):
+        raise DadynError(
+            f"{robot}: the {words} label budget ({flag}) must be a finite number of minutes, "
+            f"got {minutes:g}"
+        )
     if minutes < 0:
-        raise ValueError(f"{robot}: the {words} label budget must be ≥ 0 minutes, got {minutes:g}")
+        raise DadynError(f"{robot}: the {words} label budget must be ≥ 0 minutes, got {minutes:g}")
     rate = sample_rate(ws)
     total = int(ws.samples.shape[0])
     at_most = math.floor(round(total / rate / 60.0 * 100, 6)) / 100
     if minutes > 0 and not bool(torch.isfinite(ws.targets).all(dim=1).any()):
-        raise ValueError(
+        raise DadynError(
             f"{robot}: a {words} label budget of {minutes:g} min ({flag}), but its {words} "
             f"recordings ({at_most:g} min) hold no labels; give {flag} 0, or add labelled "
             "recordings (vx, vy, wz, or camera poses)"
         )
-    if math.floor(minutes * 60 * rate + 1e-6) > total:
-        raise ValueError(
+    if minutes * 60 * rate > total + 1 or math.floor(minutes * 60 * rate + 1e-6) > total:
+        raise DadynError(
             f"{robot}: a {words} label budget of {minutes:g} min ({flag}) is more than the "
             f"{total / rate / 60.0:.4g} min of labelled {words} recordings it has ({total} "
             f"samples at {rate:g} Hz); give at most {at_most:g}, or leave {flag} out to keep "

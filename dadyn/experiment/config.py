@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, Field, model_validator
 
 from dadyn.data.windows import WindowConfig
 from dadyn.folder_robot import validate_robot_params
+from dadyn.plugin import CONFIG_RULES
 from dadyn.registry import PluginConfigError, UnknownPluginError, registry
 from dadyn.train import TrainConfig
 
@@ -15,7 +16,7 @@ from dadyn.train import TrainConfig
 class Component(BaseModel):
     """A plugin by name, with its parameters (validated against its ``Config``)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = CONFIG_RULES
 
     name: str
     params: dict[str, Any] = Field(default_factory=dict)
@@ -28,7 +29,7 @@ PAPER_REGRESSOR = Component(name="cnn", params={"dense": False})
 class TargetLabels(BaseModel):
     """How much of the target's labels the run may use (:func:`dadyn.data.windows.label_budget`)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = CONFIG_RULES
 
     minutes: float | None = Field(
         default=None,
@@ -44,7 +45,7 @@ class TargetLabels(BaseModel):
 class HeadConfig(BaseModel):
     """What the rows' outputs are made of beyond their models (:mod:`dadyn.experiment.yaw_rate`)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = CONFIG_RULES
 
     wz_from: Literal["model", "gyro-residual", "gyro"] = Field(
         default="model",
@@ -56,7 +57,7 @@ class HeadConfig(BaseModel):
 class ExperimentConfig(BaseModel):
     """Everything that fixes a run (with the seed)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = CONFIG_RULES
 
     source: Component = Component(name="ucat")
     target: Component = Component(name="microcat")
@@ -77,6 +78,18 @@ class ExperimentConfig(BaseModel):
     train: TrainConfig = TrainConfig()
     hidden: int = Field(default=128, gt=0, description="decoder and dynamics-head width")
     head: HeadConfig = HeadConfig()
+    calibration: Literal["none", "split", "weighted"] = Field(
+        default="none",
+        description="label-free calibration of the rows' predictive std: none; split "
+        "(conformal on the source's validation windows); weighted (those scores reweighted "
+        "by the target/source density ratio of a domain classifier, no target label read)",
+    )
+    calibration_level: float = Field(
+        default=0.9,
+        gt=0,
+        lt=1,
+        description="the central interval level the calibrated std is scaled to cover",
+    )
     target_labels: TargetLabels = TargetLabels()
     rows: str = Field(
         default="paper",
@@ -160,9 +173,12 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
         try:
             cfg = _validate(key, comp)
         except PluginConfigError as exc:
-            errors += [ln.strip() for ln in str(exc).splitlines()[1:]]
+            lines = str(exc).splitlines()
+            errors += [ln.strip() for ln in lines[1:]] or [lines[0].partition(": ")[2]]
             continue
         resolved[key] = Component(name=comp.name, params=cfg.model_dump(mode="json"))
+    if len(errors) == 1:
+        raise PluginConfigError(f"invalid experiment config: {errors[0]}")
     if errors:
         raise PluginConfigError("invalid experiment config:\n  " + "\n  ".join(errors))
     from dadyn.experiment.row_set import resolve_rows

@@ -2,22 +2,25 @@
 
 A curve is a grid of runs, one per budget × seed (:func:`plan_curve`), each the run of
 ``dadyn run --target-minutes M --seed k``. Each cell's table is kept under
-``<out>/cells/<key>/`` with the config it ran under, and a rerun skips the cells whose config
-is unchanged (:func:`run_curve`).
+``<out>/cells/<key>/`` with the config it ran under and, written last, the completion marker
+of a compare cell (:data:`~dadyn.integrity.COMPLETE_FILE`, each file's SHA-256). A rerun skips
+the cells whose config is unchanged and whose files are those the marker vouches for; the
+others run again, with a line saying why (:func:`run_curve`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
-import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
+from dadyn.atomic import atomic_write_text
 from dadyn.errors import DadynError
 from dadyn.evaluate import (
     METRIC_COLUMNS,
@@ -26,12 +29,16 @@ from dadyn.evaluate import (
     require_yardstick,
     yardsticks_of,
 )
-from dadyn.execution import DEFAULT_EXECUTOR, Tally, create_executor
+from dadyn.execution import DEFAULT_EXECUTOR, Executor, Tally, create_executor
 from dadyn.experiment.budget import check_budgets
 from dadyn.experiment.config import ExperimentConfig, TargetLabels, resolve_config
 from dadyn.experiment.rows import TARGET_ONLY
 from dadyn.experiment.run import load_dataset, run_experiment
+from dadyn.integrity import COMPLETE_FILE, marker_problem, warn_changed, write_marker
 from dadyn.progress import NullReporter, Reporter
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 METRICS: tuple[str, ...] = tuple(METRIC_COLUMNS)
 """The metrics against the labels; ``curve.csv`` also has every other yardstick's the cells
@@ -65,11 +72,11 @@ def plan_curve(base: ExperimentConfig, minutes: Sequence[float], seeds: int) -> 
     """The cells of ``minutes`` × seeds 0 … ``seeds`` − 1 over ``base`` (its validation
     budget kept), every config resolved before anything trains."""
     if seeds < 1:
-        raise ValueError(f"seeds must be at least 1, got {seeds}")
+        raise DadynError(f"seeds must be at least 1, got {seeds}")
     if not minutes:
-        raise ValueError("the curve needs at least one budget in minutes")
+        raise DadynError("the curve needs at least one budget in minutes")
     if len(set(minutes)) < len(minutes) or any(m < 0 for m in minutes):
-        raise ValueError(f"budgets must be distinct and ≥ 0 minutes, got {list(minutes)}")
+        raise DadynError(f"budgets must be distinct and ≥ 0 minutes, got {list(minutes)}")
     cells = []
     for m in sorted(minutes):
         labels = TargetLabels(minutes=m, val_minutes=base.target_labels.val_minutes)
@@ -93,28 +100,99 @@ def check_curve_budgets(cells: Sequence[CurveCell]) -> None:
         check_budgets(cell.config, data)
 
 
-def _finished(folder: Path, cell: CurveCell) -> bool:
+CELL_FILES: tuple[str, ...] = ("results.csv", "budget.json", "config.json")
+"""What a finished curve cell holds besides its completion marker."""
+
+
+def _table_problem(path: Path) -> str | None:
+    """Why a cell's ``results.csv`` is not a table of models and numbers; None when it is."""
     try:
-        config = json.loads((folder / "config.json").read_text())
-    except (OSError, json.JSONDecodeError):
-        return False
-    return config == cell.config_json() and (folder / "results.csv").is_file()
+        table = pd.read_csv(path)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        return f"{path} cannot be read ({exc})"
+    if "model" not in table.columns:
+        return f"{path} has no column 'model'"
+    for column in present_metric_columns(table):
+        bad = pd.to_numeric(table[column], errors="coerce").isna() & table[column].notna()
+        if bad.any():
+            row = int(bad.to_numpy().nonzero()[0][0])
+            return (
+                f"{path}: column {column!r}, row {row}: {table[column].iloc[row]!r} is not a number"
+            )
+    return None
+
+
+def _files_problem(folder: Path) -> str | None:
+    """Why a curve cell's folder is not complete with unchanged files and a table of numbers
+    (None when it is): the completion rule of a compare cell
+    (:func:`~dadyn.integrity.marker_problem` over :data:`CELL_FILES`), then its table."""
+    return marker_problem(folder, CELL_FILES) or _table_problem(folder / "results.csv")
+
+
+def cell_problem(out: Path, cell: CurveCell) -> str | None:
+    """Why ``cell`` is not finished under ``out``, in words (None when it is): its files
+    unchanged and its table one of numbers, and the config it ran under the cell's."""
+    folder = out / "cells" / cell.key
+    problem = _files_problem(folder)
+    if problem is not None:
+        return problem
+    try:
+        config = json.loads((folder / "config.json").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return f"{folder / 'config.json'} cannot be read"
+    if config != cell.config_json():
+        return f"{folder / 'config.json'} holds another config"
+    return None
 
 
 def _run_cell(config_json: dict[str, Any], folder: str) -> None:
-    """Run one cell and write its table and config into ``folder``."""
+    """Run one cell and write its table, budget and config into ``folder``, then its
+    completion marker."""
     config = ExperimentConfig.model_validate(config_json)
-    res = run_experiment(config)
     out = Path(folder)
+    if out.is_dir():
+        (out / COMPLETE_FILE).unlink(missing_ok=True)
+    res = run_experiment(config)
     out.mkdir(parents=True, exist_ok=True)
-    res.table.to_csv(out / "results.csv", index=False)
     summary = {k: res.dataset_summary[k] for k in ("label_budget", "skipped_rows")}
-    (out / "budget.json").write_text(json.dumps(summary, indent=2) + "\n")
-    (out / "config.json").write_text(json.dumps(config_json, indent=2) + "\n")
+    atomic_write_text(out / "results.csv", res.table.to_csv(index=False), force=True)
+    atomic_write_text(out / "budget.json", json.dumps(summary, indent=2) + "\n", force=True)
+    atomic_write_text(out / "config.json", json.dumps(config_json, indent=2) + "\n", force=True)
+    write_marker(out)
 
 
 class CurveError(DadynError):
     """Cells of a curve that raised; the others ran and are kept for the rerun."""
+
+
+def _execute(
+    todo: Sequence[CurveCell],
+    out: Path,
+    runner: Executor,
+    reporter: Reporter,
+    failed: dict[str, str],
+) -> None:
+    """Run ``todo`` on the started ``runner`` as one ``curve`` stage, each cell that raises
+    recorded in ``failed``."""
+    tally = Tally(len(todo), runner.slots(len(todo)))
+
+    def ended(index: int, outcome: Any) -> None:
+        if isinstance(outcome, BaseException):
+            failed[todo[index].key] = f"{type(outcome).__name__}: {outcome}"
+        reporter.advance("curve", tally.end(not isinstance(outcome, BaseException)))
+
+    reporter.start("curve", len(todo))
+    jobs = [(c.config_json(), str(out / "cells" / c.key)) for c in todo]
+    runner.run(_run_cell, jobs, ended)
+    reporter.end("curve")
+
+
+def _lost(
+    out: Path, cells: Sequence[CurveCell], failed: dict[str, str]
+) -> list[tuple[CurveCell, str]]:
+    """The cells counted as done that are no longer finished, each with why."""
+    found = ((c, cell_problem(out, c)) for c in cells if c.key not in failed)
+    return [(c, p) for c, p in found if p is not None]
 
 
 def run_curve(
@@ -126,36 +204,48 @@ def run_curve(
     executor: str = DEFAULT_EXECUTOR,
     executor_params: Mapping[str, Any] | None = None,
 ) -> tuple[pd.DataFrame, int]:
-    """Run the cells not finished under ``out`` and gather every cell's table: the
-    ``curve.csv`` frame, and how many cells ran.
+    """Run the cells not finished under ``out`` (:func:`cell_problem`) and gather every
+    cell's table: the ``curve.csv`` frame, and how many cells ran.
 
     The cells run on the ``executor`` plugin (``local``: in this process for one worker,
     else in ``workers`` spawned processes, one torch thread each; ``ray``: Ray tasks, with
     ``executor_params`` such as ``address``), which is refused before any cell trains when it
-    cannot be used. A cell that raises is reported (``failed`` in the progress) and the
-    others go on; then a :class:`CurveError` names every failed cell.
+    cannot be used. A finished cell whose files changed is run again with a
+    :class:`~dadyn.integrity.CellChangedWarning`. After the last cell, every cell counted as
+    done is checked again and one no longer finished is run once more. A cell that raises,
+    or is still not finished, is reported (``failed`` in the progress) and the others go on;
+    then a :class:`CurveError` names every failed cell.
     """
     reporter = reporter or NullReporter()
     runner = create_executor(executor, executor_params, workers=workers)
     check_curve_budgets(cells)
-    todo = [c for c in cells if not _finished(out / "cells" / c.key, c)]
+    todo = []
+    for c in cells:
+        if cell_problem(out, c) is not None:
+            folder = out / "cells" / c.key
+            changed = _files_problem(folder) if (folder / COMPLETE_FILE).is_file() else None
+            if changed is not None:
+                warn_changed(c.key, changed)
+            todo.append(c)
     failed: dict[str, str] = {}
-    reporter.start("curve", len(todo))
-    if todo:
-        with runner:
-            tally = Tally(len(todo), runner.slots(len(todo)))
-
-            def ended(index: int, outcome: Any) -> None:
-                if isinstance(outcome, BaseException):
-                    failed[todo[index].key] = f"{type(outcome).__name__}: {outcome}"
-                reporter.advance("curve", tally.end(not isinstance(outcome, BaseException)))
-
-            jobs = [(c.config_json(), str(out / "cells" / c.key)) for c in todo]
-            runner.run(_run_cell, jobs, ended)
-    reporter.end("curve")
+    ran = {c.key for c in todo}
+    with contextlib.ExitStack() as stack:
+        if todo:
+            stack.enter_context(runner)
+        _execute(todo, out, runner, reporter, failed)
+        lost = _lost(out, cells, failed)
+        if lost:
+            if not todo:
+                stack.enter_context(runner)
+            for c, problem in lost:
+                warn_changed(c.key, problem)
+            ran |= {c.key for c, _ in lost}
+            _execute([c for c, _ in lost], out, runner, reporter, failed)
+    for c, problem in _lost(out, cells, failed):
+        failed[c.key] = f"its folder changed after it finished: {problem}"
     if failed:
         raise CurveError(
-            f"{len(failed)} of {len(todo)} curve cells failed (the others are kept; rerun to "
+            f"{len(failed)} of {len(cells)} curve cells failed (the others are kept; rerun to "
             "retry): " + "; ".join(f"{k}: {m}" for k, m in failed.items())
         )
     frames = []
@@ -163,7 +253,7 @@ def run_curve(
         table = pd.read_csv(out / "cells" / c.key / "results.csv")
         frames.append(table.assign(minutes=c.minutes, seed=c.seed))
     curve = pd.concat(frames, ignore_index=True)
-    return curve[["model", "minutes", "seed", *present_metric_columns(curve)]], len(todo)
+    return curve[["model", "minutes", "seed", *present_metric_columns(curve)]], len(ran)
 
 
 def curve_summary(curve: pd.DataFrame) -> pd.DataFrame:
@@ -242,15 +332,16 @@ def curve_markdown(
     return "\n".join(lines) + "\n"
 
 
-def plot_curve(summary: pd.DataFrame, out: Path, yardstick: str = "labels") -> list[Path]:
-    """``curve.png`` and ``curve.svg``: RMSE vx against ``yardstick`` over labelled minutes
-    (symmetric log x, so that 0 min shows), one line per model that estimates vx, a band for
-    ± std."""
-    col = metric_name("rmse", "vx", yardstick)
-    os.environ.setdefault("MPLBACKEND", "Agg")
-    import matplotlib.pyplot as plt
+def curve_figure(summary: pd.DataFrame, yardstick: str = "labels") -> Figure:
+    """RMSE vx against ``yardstick`` over labelled minutes (symmetric log x, so that 0 min
+    shows, ticked at the measured minutes in plain numbers), one line per model that
+    estimates vx, a band for ± std."""
+    from matplotlib.figure import Figure
+    from matplotlib.ticker import FixedLocator, FuncFormatter, NullLocator
 
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    col = metric_name("rmse", "vx", yardstick)
+    fig = Figure(figsize=(7, 4.5))
+    ax = fig.subplots()
     for model, g in summary.groupby("model", sort=False):
         if g[f"{col}_mean"].isna().all():
             continue
@@ -260,14 +351,22 @@ def plot_curve(summary: pd.DataFrame, out: Path, yardstick: str = "labels") -> l
         ax.fill_between(x, y - std, y + std, color=line.get_color(), alpha=0.15)
     positive = summary["minutes"][summary["minutes"] > 0]
     ax.set_xscale("symlog", linthresh=float(positive.min()) if len(positive) else 1.0)
+    ax.xaxis.set_major_locator(FixedLocator(sorted(summary["minutes"].unique())))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.xaxis.set_minor_locator(NullLocator())
     ax.set_xlabel("labelled target minutes")
     ax.set_ylabel(f"RMSE vx against the {yardstick} [m/s]")
     ax.legend(fontsize=7)
     fig.tight_layout()
+    return fig
+
+
+def plot_curve(summary: pd.DataFrame, out: Path, yardstick: str = "labels") -> list[Path]:
+    """``curve.png`` and ``curve.svg`` of :func:`curve_figure`."""
+    fig = curve_figure(summary, yardstick)
     files = [out / "curve.png", out / "curve.svg"]
     for f in files:
         fig.savefig(f, dpi=150)
-    plt.close(fig)
     return files
 
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import copy
 import math
+import re
+import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -20,9 +22,13 @@ from typing import ClassVar, Literal
 import numpy as np
 import torch
 
+from dadyn.data.dataset import TransferDataset
 from dadyn.data.windows import WindowSet
+from dadyn.experiment.config import ExperimentConfig
 from dadyn.experiment.context import Domain, RowContext
+from dadyn.models.adapter import ResidualAdapter
 from dadyn.models.baseline import Regressor
+from dadyn.models.ensemble import DeepVlEncoder, EnsembleRegressor
 from dadyn.registry import registry
 from dadyn.train import (
     EarlyStopping,
@@ -42,6 +48,7 @@ AE_SOURCE_HEAD = "AE source head"
 ZERO_SHOT = AE_SOURCE_HEAD
 """The row that sees no target label: the paper's zero-shot transfer."""
 HEAD_FINE_TUNED = "source-only, head fine-tuned"
+ADAPTED = "source-only, residual adapter"
 FINE_TUNED = "source-only, fine-tuned"
 AE_TARGET_HEAD = "AE target head"
 JOINT_UP_WEIGHTED = "joint supervised, target ×10"
@@ -64,12 +71,21 @@ class FittedRow:
         Its trained tensors, saved in ``weights.pt`` under the row's name.
     stats
         Diagnostics of the fit (e.g. the linear probe's ``alpha``).
+    predict_std
+        Windows → (W × 3) predictive standard deviations in the heads' units, for a row that
+        gives a variance (None: it gives none).
+    size
+        A network row's ``parameters`` and per-update latency ``update_ms``
+        (:func:`size_stats`), for the run's manifest (kept out of ``stats``: a latency is
+        this machine's, not the fit's).
     """
 
     predict: Callable[[WindowSet], np.ndarray]
     history: History | None = None
     weights: dict[str, torch.Tensor] | None = None
     stats: dict[str, float] = field(default_factory=dict)
+    predict_std: Callable[[WindowSet], np.ndarray] | None = None
+    size: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -111,15 +127,96 @@ class RowSpec(ABC):
         return None
 
 
-def _regressor(ctx: RowContext) -> Regressor:
-    cfg = ctx.config
-    return Regressor(
-        registry("encoders").create(
-            cfg.baseline_encoder.name,
-            cfg.baseline_encoder.params,
-            n_features=ctx.data.n_features,
-            window=cfg.window.length,
-        )
+GAIN_FEATURES = re.compile(r"fin\d+_amp|fin_freq|fin\d+_freq")
+"""The actuation magnitudes the ensemble's gain augmentation scales (an offset's sin and cos
+are a direction, not a gain)."""
+
+
+def build_regressor(
+    config: ExperimentConfig, data: TransferDataset
+) -> Regressor | EnsembleRegressor:
+    """The untrained baseline of ``config.baseline_encoder``: one linear layer on the encoder,
+    or, for the ``deepvl`` ensemble, its per-member Gaussian heads (with the robots'
+    actuation columns for the gain augmentation)."""
+    encoder = registry("encoders").create(
+        config.baseline_encoder.name,
+        config.baseline_encoder.params,
+        n_features=data.n_features,
+        window=config.window.length,
+    )
+    if not isinstance(encoder, DeepVlEncoder):
+        return Regressor(encoder)
+    names = data.source.feature_names
+    cols = [j for j, f in enumerate(names) if GAIN_FEATURES.fullmatch(f)]
+    shift = [
+        dom.scaling.offset[cols] / dom.scaling.scale[cols] for dom in (data.source, data.target)
+    ]
+    return EnsembleRegressor(
+        encoder,
+        gain_columns=torch.tensor(cols, dtype=torch.long),
+        gain_shift=torch.from_numpy(np.stack(shift)).float(),
+    )
+
+
+def _regressor(ctx: RowContext) -> Regressor | EnsembleRegressor:
+    return build_regressor(ctx.config, ctx.data)
+
+
+UPDATE_REPEATS = 20
+"""Single-window forward passes timed for a network row's per-update latency."""
+
+
+@torch.no_grad()
+def size_stats(model: torch.nn.Module, windows: WindowSet) -> dict[str, float]:
+    """A network's parameter count and its median per-update latency (one window, eval mode,
+    on this machine's threads) in ms: what the run's manifest reports."""
+    model.eval()
+    x = windows.x(torch.arange(min(1, len(windows))))
+    times = []
+    for _ in range(UPDATE_REPEATS):
+        t0 = time.perf_counter()
+        model(x)
+        times.append(time.perf_counter() - t0)
+    return {
+        "parameters": float(sum(p.numel() for p in model.parameters())),
+        "update_ms": float(np.median(times) * 1e3),
+    }
+
+
+@torch.no_grad()
+def predict_std(
+    model: torch.nn.Module, scaler: LabelScaler, windows: WindowSet, batch: int = 4096
+) -> np.ndarray:
+    """The predictive standard deviation (W × 3) of an ensemble baseline, in the heads' label
+    units (its variance de-standardised by the label scaler)."""
+    model.eval()
+    out = [
+        model.variance(windows.x(torch.arange(i, min(i + batch, len(windows))))).sqrt() * scaler.std
+        for i in range(0, len(windows), batch)
+    ]
+    return torch.cat(out).numpy()
+
+
+def _network_row(
+    model: torch.nn.Module,
+    scaler: LabelScaler,
+    history: History,
+    ctx: RowContext,
+    stats: dict[str, float] | None = None,
+) -> FittedRow:
+    """A trained baseline as a fitted row: its predictions, and its variance where it gives
+    one; its size and latency in ``size``."""
+
+    def std(ws: WindowSet) -> np.ndarray:
+        return predict_std(model, scaler, ws)
+
+    return FittedRow(
+        predict=lambda ws: predict_regressor(model, scaler, ws),
+        history=history,
+        weights=model.state_dict(),
+        stats=stats or {},
+        predict_std=std if getattr(model, "gives_variance", False) else None,
+        size=size_stats(model, ctx.data.target.splits["test"]),
     )
 
 
@@ -182,11 +279,7 @@ class SupervisedRow(RowSpec):
         model, history, scaler = _trained(
             ctx, self.trains_on, self.seed_offset, self.weights, self.name
         )
-        return FittedRow(
-            predict=lambda ws: predict_regressor(model, scaler, ws),
-            history=history,
-            weights=model.state_dict(),
-        )
+        return _network_row(model, scaler, history, ctx)
 
 
 @dataclass(frozen=True)
@@ -249,12 +342,71 @@ class FineTuneRow(RowSpec):
             checkpoint=ctx.checkpoint(self.name),
         )
         best = int(np.argmin(history.losses["val_mse"])) + 1
-        return FittedRow(
-            predict=lambda ws: predict_regressor(model, scaler, ws),
-            history=history,
-            weights=model.state_dict(),
-            stats={"epoch": float(best)},
+        return _network_row(model, scaler, history, ctx, {"epoch": float(best)})
+
+
+@dataclass(frozen=True)
+class AdapterRow(RowSpec):
+    """A baseline pre-trained on ``pretrain_on``'s labels (by default the very network of the
+    ``source-only`` row), frozen, with a residual adapter
+    (:class:`~dadyn.models.adapter.ResidualAdapter`: an input affine map and a ``hidden``-wide
+    residual MLP) trained on ``trains_on``'s labelled target windows, keeping the epoch with
+    the lowest MSE on their labelled validation windows (``patience`` as in
+    :class:`FineTuneRow`). ``trains_on`` must name the target: the adapter is what a few
+    target labels teach."""
+
+    pretrain_on: tuple[Domain, ...] = ("source",)
+    seed_offset: int = 3
+    hidden: int = 16
+    patience: int = 10
+    epochs: int | None = None
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if "target" not in self.trains_on:
+            raise ValueError(
+                f"row {self.name!r}: an adapter learns from target labels: trains_on must "
+                f"include 'target', got {self.trains_on!r}"
+            )
+        if self.hidden <= 0:
+            raise ValueError(f"row {self.name!r}: hidden must be positive, got {self.hidden}")
+
+    def missing(self, ctx: RowContext) -> str | None:
+        empty = [d for d in self.trains_on if ctx.labelled(d, "val") == 0]
+        if empty:
+            return f"no labelled {' or '.join(empty)} validation windows to stop the adapter on"
+        return super().missing(ctx)
+
+    def fit(self, ctx: RowContext) -> FittedRow:
+        base, _, scaler = _trained(
+            ctx, self.pretrain_on, self.seed_offset, None, self.name, f"{self.name}: pre-training"
         )
+        torch.manual_seed(ctx.config.seed + self.seed_offset)
+        model = ResidualAdapter(copy.deepcopy(base), ctx.data.n_features, hidden=self.hidden)
+        sets = ctx.windows(self.trains_on, "train")
+        val = ctx.windows(self.trains_on, "val")
+        train_cfg = ctx.config.train
+        if self.epochs is not None:
+            train_cfg = train_cfg.model_copy(update={"epochs": self.epochs})
+        history, _ = train_regressor(
+            model,
+            sets,
+            train_cfg,
+            seed=ctx.config.seed + self.seed_offset,
+            reporter=ctx.reporter,
+            stage=self.name,
+            label_scales=[ctx.divisor(ws) for ws in sets],
+            tune=FineTune(
+                params=model.adapted_parameters(),
+                scaler=scaler,
+                early_stopping=EarlyStopping(
+                    val, self.patience, label_scales=[ctx.divisor(ws) for ws in val]
+                ),
+            ),
+            checkpoint=ctx.checkpoint(self.name),
+        )
+        best = int(np.argmin(history.losses["val_mse"])) + 1
+        return _network_row(model, scaler, history, ctx, {"epoch": float(best)})
 
 
 def _stack(parts: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.ndarray:
@@ -300,5 +452,6 @@ FEW_SHOT_ROWS: tuple[RowSpec, ...] = (
     FineTuneRow(FINE_TUNED, ("target",), part="all", lr_scale=0.1),
     ProbeRow(AE_TARGET_HEAD, ("target",)),
     SupervisedRow(JOINT_UP_WEIGHTED, ("source", "target"), seed_offset=2, weights=(1.0, 10.0)),
+    AdapterRow(ADAPTED, ("target",)),
 )
 """Rows for a few labelled target minutes (``--target-minutes``), beyond the paper's."""

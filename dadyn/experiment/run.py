@@ -25,6 +25,7 @@ from dadyn.evaluate import (
     scored_recordings,
 )
 from dadyn.experiment.budget import apply_label_budget
+from dadyn.experiment.calibration import calibrated, check_calibration
 from dadyn.experiment.config import ExperimentConfig, resolve_config
 from dadyn.experiment.context import ALIGNER, AUTOENCODER, Domain, RowContext
 from dadyn.experiment.row_set import resolve_rows
@@ -79,6 +80,12 @@ class Results:
     """Yardstick → how many target test recordings it scored."""
     row_specs: list[dict[str, Any]] = field(default_factory=list)
     """Each fitted row's spec: its class and fields (:func:`describe_spec`)."""
+    stds: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    """Row → recording → its predictive std (W × 3: ``std_vx, std_vy, std_wz``, SI, after
+    calibration), for the rows that give a variance."""
+    sizes: dict[str, dict[str, float]] = field(default_factory=dict)
+    """Row → its network's ``parameters`` and per-update latency ``update_ms`` (one window,
+    this machine), for the rows that trained one: the manifest's ``estimators``."""
 
 
 def _summary(data: TransferDataset) -> dict[str, Any]:
@@ -120,6 +127,7 @@ def load_dataset(config: ExperimentConfig) -> TransferDataset:
     the columns to map, and where.
     """
     from dadyn.folder_robot import check_feature_sets, resolve_robot, robot_label
+    from dadyn.robot import recordings_as
 
     src = resolve_robot(config.source.name, config.source.params)
     tgt = resolve_robot(config.target.name, config.target.params)
@@ -127,7 +135,7 @@ def load_dataset(config: ExperimentConfig) -> TransferDataset:
     tgt_name = robot_label(config.target.name, tgt)
     if src_name == tgt_name:
         src_name, tgt_name = config.source.name, config.target.name
-    src_recs, tgt_recs = src.recordings(), tgt.recordings()
+    src_recs, tgt_recs = recordings_as(src, "source"), recordings_as(tgt, "target")
     check_feature_sets(
         src_recs,
         tgt_recs,
@@ -217,13 +225,18 @@ def _anchored(fitted: FittedRow, spec: RowSpec, ctx: RowContext) -> FittedRow:
     """``fitted`` with its wz taken as ``head.wz_from`` says (rows that learn nothing kept)."""
     if not spec.learns:
         return fitted
-    predict = anchored(
-        fitted.predict,
-        ctx.config.head.wz_from,
-        ctx.domain,
-        lambda ws: float(ctx.divisor(ws)[2]),
-    )
-    return dataclasses.replace(fitted, predict=predict)
+    wz_from = ctx.config.head.wz_from
+    predict = anchored(fitted.predict, wz_from, ctx.domain, lambda ws: float(ctx.divisor(ws)[2]))
+    std = fitted.predict_std
+    if std is not None and wz_from == "gyro":
+        base = std
+
+        def std(ws: WindowSet) -> np.ndarray:
+            out = np.array(base(ws), dtype=np.float32, copy=True)
+            out[:, 2] = np.nan
+            return out
+
+    return dataclasses.replace(fitted, predict=predict, predict_std=std)
 
 
 def _check_rows(rows: Sequence[RowSpec]) -> None:
@@ -252,14 +265,25 @@ def _add_row(
     def predict(ws: WindowSet) -> np.ndarray:
         return fitted.predict(ws) * scale
 
-    res.predictions[name] = {rid: predict(ws) for rid, ws in test.labelled().by_recording().items()}
+    by_recording = test.labelled().by_recording()
+    res.predictions[name] = {rid: predict(ws) for rid, ws in by_recording.items()}
+    std = None
+    if fitted.predict_std is not None:
+        row_std = fitted.predict_std
+
+        def std(ws: WindowSet) -> np.ndarray:
+            return row_std(ws) * scale
+
+        res.stds[name] = {rid: std(ws) for rid, ws in by_recording.items()}
     if fitted.history is not None:
         res.histories[name] = fitted.history
     if fitted.weights is not None:
         res.weights[name] = fitted.weights
     if fitted.stats:
         res.diagnostics[name] = fitted.stats
-    return evaluate_recordings(name, predict, test)
+    if fitted.size:
+        res.sizes[name] = fitted.size
+    return evaluate_recordings(name, predict, test, std)
 
 
 def _checkpointer(directory: Path, config: ExperimentConfig, data: TransferDataset) -> Checkpointer:
@@ -337,6 +361,7 @@ def run_experiment(
             f"{config.scaler.name!r}: build it with load_dataset(config)"
         )
     check_windows(config, data)
+    check_calibration(config, data)
     data, budget = apply_label_budget(config, data)
     test = data.target.splits["test"]
     scales = label_scales(data)
@@ -351,14 +376,14 @@ def run_experiment(
     skipped = {spec.name: why for spec in rows if (why := spec.missing(ctx)) is not None}
     fitted = [spec for spec in rows if spec.name not in skipped]
     if not fitted:
-        raise ValueError(
+        raise DadynError(
             "no row can be fitted under the label budget: "
             + "; ".join(f"{name}: {why}" for name, why in skipped.items())
         )
     fits: dict[str, FittedRow] = {}
     scores = []
     for spec in fitted:
-        fits[spec.name] = _anchored(spec.fit(ctx), spec, ctx)
+        fits[spec.name] = calibrated(_anchored(spec.fit(ctx), spec, ctx), ctx)
         scores.append(_add_row(res, spec.name, fits[spec.name], test, scales["target"]))
     if ctx.trained is not None:
         res.histories[AUTOENCODER] = ctx.trained.history

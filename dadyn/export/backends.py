@@ -1,8 +1,9 @@
 """Run an exported file: onnxruntime for ONNX, torch for TorchScript, one interface.
 
-Loading checks that the file is a dadyn export and that its ``FILE.json`` agrees with the graph
-(the metadata embedded in it, and the graph's input and output shapes); anything else is
-refused with the reason (:class:`~dadyn.export.errors.NotAnExportError`).
+Loading checks that the file is a dadyn export, that its bytes are those its ``FILE.json``
+vouches for (``model_sha256``), and that the sidecar agrees with the graph (the metadata
+embedded in it, and the graph's input and output shapes); anything else is refused with the
+reason (:class:`~dadyn.export.errors.NotAnExportError`).
 """
 
 from __future__ import annotations
@@ -14,7 +15,14 @@ from typing import Any, Protocol
 import numpy as np
 
 from dadyn.export.errors import NotAnExportError
-from dadyn.export.metadata import METADATA_KEY, ExportMeta, check_agrees, parse_meta, read_sidecar
+from dadyn.export.metadata import (
+    METADATA_KEY,
+    ExportMeta,
+    check_agrees,
+    check_model_hash,
+    parse_meta,
+    read_sidecar,
+)
 
 
 class Backend(Protocol):
@@ -123,13 +131,15 @@ def load_backend(path: Path | str, *, threads: int = 1) -> tuple[Backend, Export
     Raises
     ------
     NotAnExportError
-        No sidecar, a sidecar that is not an export's, a file that is not ONNX/TorchScript or
-        holds no dadyn metadata, or metadata that disagrees with the graph.
+        No sidecar, a sidecar that is not an export's, a file whose SHA-256 is not the
+        sidecar's, a file that is not ONNX/TorchScript or holds no dadyn metadata, or
+        metadata that disagrees with the graph.
     """
     path = Path(path)
     if not path.is_file():
         raise NotAnExportError(f"{path}: no such file")
     meta = read_sidecar(path)
+    check_model_hash(meta, path)
     backend: Backend
     if meta.format == "onnx":
         backend = OnnxBackend(path, meta, threads=threads)

@@ -9,16 +9,27 @@ each is held until the next.
 Errors are the distances to the camera track wherever it has a pose, as a percentage of the
 distance travelled: the length of the camera track sampled once per ``path_step`` seconds
 (sampling every frame would add the camera's noise to the length).
+:func:`fuse` scores the fused-odometry filter's track (:mod:`dadyn.odometry`) the same way,
+with its NEES against the camera.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from dadyn.atomic import atomic_path
 from dadyn.data.schema import POSE_COLUMNS
+from dadyn.odometry import (
+    FusedTrack,
+    OdometryConfig,
+    fraction_in_band,
+    fuse_table,
+    position_nees,
+)
 
 
 @dataclass(frozen=True)
@@ -103,9 +114,117 @@ def dead_reckon(table: pd.DataFrame, velocity: np.ndarray, *, path_step: float =
     t = time[s:]
     steps = world[:-1] * np.diff(t)[:, None]
     est = pose[s, :2] + np.vstack([np.zeros(2), np.cumsum(steps, axis=0)])
-    cam = pose[s:, :2]
-    seen = np.isfinite(cam).all(axis=1)
-    err = np.linalg.norm(est[seen] - cam[seen], axis=1)
-    dist = _path_length(t, cam, path_step)
+    return against_camera(t, est, pose[s:, :2], path_step)
+
+
+def against_camera(
+    time: np.ndarray, estimate: np.ndarray, camera: np.ndarray, path_step: float = 1.0
+) -> Track:
+    """The :class:`Track` of ``estimate`` ((N, 2) x, y) against ``camera`` ((N, 2), NaN where
+    no pose) at the same samples ``time``."""
+    seen = np.isfinite(camera).all(axis=1)
+    err = np.linalg.norm(estimate[seen] - camera[seen], axis=1)
+    dist = _path_length(time, camera, path_step)
     scale = 100.0 / dist if dist > 0 else float("nan")
-    return Track(t, est, cam, dist, float(err[-1] * scale), float(err.mean() * scale))
+    return Track(time, estimate, camera, dist, float(err[-1] * scale), float(err.mean() * scale))
+
+
+@dataclass(frozen=True)
+class FusedResult:
+    """The fused-odometry filter's track against the camera's, and its consistency."""
+
+    track: Track
+    fused: FusedTrack
+    nees_in_band: float
+    """The fraction of the samples with a pose whose position NEES (against the camera, its
+    noise ``config.fix_std`` added) lies in the χ²₂ 95 % band."""
+
+
+def fuse(
+    table: pd.DataFrame,
+    velocity: np.ndarray | None,
+    config: OdometryConfig,
+    *,
+    variance: np.ndarray | None = None,
+    log: str = "log",
+    path_step: float = 1.0,
+) -> FusedResult:
+    """The filter (:func:`dadyn.odometry.fuse_table`) over ``table`` with ``velocity`` ((N, ≥2)
+    per sample, NaN where no estimate; None: the gyro alone) and its ``variance``, scored as
+    :func:`dead_reckon` scores the integration.
+
+    Raises
+    ------
+    dadyn.odometry.OdometryInputError
+        Bad input, or no sample to start from.
+    """
+    fused = fuse_table(table, velocity, config, variance=variance, log=log)
+    camera = table[["pose_x", "pose_y"]].to_numpy(float)[fused.start :]
+    nees = position_nees(fused, camera, config.fix_std)
+    track = against_camera(fused.time, fused.xy, camera, path_step)
+    return FusedResult(track, fused, fraction_in_band(nees))
+
+
+def fused_output(fused: FusedTrack, time: np.ndarray, velocity: np.ndarray) -> pd.DataFrame:
+    """The fused track (``time, x, y, depth, heading``, their variances) beside the velocity
+    estimates ((N, ≥3) ``vx, vy, wz`` at the samples ``time``; NaN where none) it fused."""
+    out = fused.table()
+    at = np.searchsorted(time, out["time"].to_numpy())
+    for j, c in enumerate(("vx", "vy", "wz")):
+        out.insert(1 + j, c, velocity[at, j])
+    return out
+
+
+def write_fused(table: pd.DataFrame, out: Path | str, *, force: bool = False) -> Path:
+    """Write :func:`fused_output`'s table as CSV or Parquet (by the suffix), atomically."""
+    out = Path(out)
+    with atomic_path(out, force=force) as tmp:
+        if out.suffix == ".parquet":
+            table.to_parquet(tmp, index=False)
+        else:
+            table.to_csv(tmp, index=False)
+    return out
+
+
+def robot_config(robot: str, **overrides: object) -> OdometryConfig:
+    """The filter's figures from ``robot``'s descriptor (a plugin name or a robot folder), the
+    defaults where it cannot be resolved."""
+    from dadyn.errors import DadynError
+    from dadyn.folder_robot import resolve_robot
+    from dadyn.odometry import from_descriptor
+    from dadyn.registry import PluginError
+
+    try:
+        return from_descriptor(resolve_robot(robot).descriptor(), **overrides)
+    except (PluginError, DadynError, ValueError):
+        return OdometryConfig.model_validate(overrides)
+
+
+def fuse_estimates(
+    table: pd.DataFrame,
+    velocity: np.ndarray,
+    columns: list[str],
+    robot: str,
+    *,
+    log: str,
+    out: Path | str,
+    force: bool = False,
+) -> tuple[Path, FusedResult | None, FusedTrack]:
+    """``dadyn estimate --fuse``: the log's per-sample ``velocity`` (the model's output
+    ``columns``; ``std_vx``, ``std_vy`` become the variance) through the filter with
+    ``robot``'s figures, written to ``out`` (:func:`fused_output`). The scored result (None
+    without camera poses) and the fused track."""
+    config = robot_config(robot)
+    var = None
+    if {"std_vx", "std_vy"} <= set(columns):
+        std = velocity[:, [columns.index("std_vx"), columns.index("std_vy")]].astype(float)
+        var = np.where(np.isfinite(velocity[:, :2]).all(axis=1)[:, None], std**2, np.nan)
+    scored = None
+    if has_poses(table):
+        scored = fuse(table, velocity, config, variance=var, log=log)
+        fused = scored.fused
+    else:
+        fused = fuse_table(table, velocity, config, variance=var, log=log)
+    time = table["time"].to_numpy(float)
+    path = write_fused(fused_output(fused, time, velocity.astype(float)), out, force=force)
+    return path, scored, fused

@@ -14,9 +14,11 @@ import numpy as np
 import pandas as pd
 
 from dadyn.atomic import atomic_path, atomic_write_bytes
-from dadyn.data.io import read_recording
+from dadyn.data.io import read_recording, sidecar_path
+from dadyn.data.recording import Recording, RecordingMeta
 from dadyn.data.schema import LABEL_COLUMNS
 from dadyn.evaluate import component_metrics
+from dadyn.export.checks import check_recording, warn_repairs
 from dadyn.export.dead_reckoning import Track, dead_reckon, has_poses
 from dadyn.export.errors import InputMismatchError
 from dadyn.export.estimator import Estimator
@@ -33,6 +35,9 @@ class Log:
     table: pd.DataFrame
     sample_rate: float
     source: str
+    meta: RecordingMeta | None = None
+    """The sidecar (or the importer's metadata): what :func:`estimate_log` validates."""
+    sidecar: str | None = None
 
 
 def _kind(path: Path) -> str:
@@ -49,16 +54,19 @@ def read_log(path: Path | str, mapping: Path | str | None = None) -> Log:
     path = Path(path)
     if mapping is None:
         rec = read_recording(path)
-        return Log(rec.table, rec.meta.sample_rate, str(path))
+        sidecar = str(sidecar_path(path))
+        return Log(rec.table, rec.meta.sample_rate, str(path), rec.meta, sidecar)
     from dadyn.importers.pipeline import import_log
 
     with tempfile.TemporaryDirectory(prefix="dadyn-estimate-") as tmp:
         done = import_log(_kind(path), path, mapping, Path(tmp), split="test")
-        return Log(done.recording.table, done.recording.meta.sample_rate, str(path))
+        rec = done.recording
+        return Log(rec.table, rec.meta.sample_rate, str(path), rec.meta)
 
 
 def check_log(log: Log, est: Estimator) -> None:
-    """Refuse a log that lacks a column the model reads or runs at another sample rate.
+    """Refuse a log shorter than the model's window, that lacks a column the model reads or
+    runs at another sample rate.
 
     Raises
     ------
@@ -66,6 +74,12 @@ def check_log(log: Log, est: Estimator) -> None:
         Naming the missing columns and both rates.
     """
     problems = []
+    if len(log.table) < est.window_length:
+        problems.append(
+            f"has {len(log.table)} samples, fewer than the model's window of "
+            f"{est.window_length} samples ({est.window_length / est.sample_rate:g} s); give a "
+            "longer log"
+        )
     missing = [c for c in est.columns if c not in log.table.columns]
     if missing:
         problems.append(f"lacks column(s) {', '.join(missing)} that the model reads")
@@ -132,13 +146,21 @@ def _metrics(truth: np.ndarray, velocity: np.ndarray, rows: np.ndarray) -> dict[
     return component_metrics(truth[rows], velocity[rows].astype(np.float64))
 
 
-def estimate_log(est: Estimator, log: Log) -> Estimate:
+def estimate_log(est: Estimator, log: Log, *, robot: str | None = None) -> Estimate:
     """Check ``log`` against the model, estimate every sample, score against its labels (at
     every sample, and at the run's windows) and dead-reckon against its poses when it has
-    them."""
+    them.
+
+    A log with metadata then gets ``recordings validate``'s checks against the model's robot,
+    or ``robot`` (the one that recorded it; :func:`dadyn.export.checks.check_recording`)."""
     check_log(log, est)
+    if log.meta is not None:
+        recording = Recording(log.meta, log.table)
+        check_recording(recording, est.meta, source=log.source, sidecar=log.sidecar, robot=robot)
     table = log.table
-    velocity = est.estimate(table[est.columns].to_numpy(np.float64))
+    samples = table[est.columns].to_numpy(np.float64)
+    velocity = est.estimate(samples)
+    warn_repairs(samples, velocity, est.window_length, est.max_gap, log.source)
     track = dead_reckon(table, velocity) if has_poses(table) else None
     time = table["time"].to_numpy(float)
     if not all(c in table.columns for c in LABEL_COLUMNS):

@@ -14,6 +14,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,14 +23,21 @@ from dadyn.export.errors import InputMismatchError
 from dadyn.export.gaps import DEFAULT_MAX_GAP, GapRule, apply_gap_rule
 from dadyn.export.metadata import ExportMeta
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 
 @dataclass(frozen=True, slots=True)
 class Velocity:
-    """A body-frame velocity estimate: ``vx``, ``vy`` [m/s] and ``wz`` [rad/s]."""
+    """A body-frame velocity estimate: ``vx``, ``vy`` [m/s] and ``wz`` [rad/s], with their
+    predictive standard deviations where the exported row gives a variance (None otherwise)."""
 
     vx: float
     vy: float
     wz: float
+    std_vx: float | None = None
+    std_vy: float | None = None
+    std_wz: float | None = None
 
 
 class Estimator:
@@ -106,20 +114,37 @@ class Estimator:
         self._pos = pos = (pos + 1) % t
         if not ready:
             return None
-        vx, vy, wz = self.backend.run(self._buffer[None, pos : pos + t])[0].tolist()
-        if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(wz)):
+        values = self.backend.run(self._buffer[None, pos : pos + t])[0].tolist()
+        if not all(math.isfinite(v) for v in values):
             return None
-        return Velocity(vx, vy, wz)
+        return Velocity(*values)
 
-    def estimate(self, samples: np.ndarray, *, batch: int = 4096) -> np.ndarray:
-        """(N, 3) estimates for an (N, C) recording, NaN where ``update`` gives ``None``."""
+    def estimate(
+        self, samples: np.ndarray | pd.DataFrame, *, batch: int = 4096, robot: str | None = None
+    ) -> np.ndarray:
+        """(N, 3) estimates for an (N, C) recording (N, 6 with ``std_*`` for a row that gives
+        a variance), NaN where ``update`` gives ``None``.
+
+        A canonical table (a ``DataFrame``) first gets ``recordings validate``'s checks
+        against the model's robot, or ``robot`` (:func:`dadyn.export.checks.check_table`)."""
+        if hasattr(samples, "columns"):
+            from dadyn.export.checks import check_table
+
+            check_table(samples, self.meta, robot=robot)
+            samples = samples[self.columns]
         samples = np.asarray(samples, dtype=np.float64)
         if samples.ndim != 2 or samples.shape[1] != len(self.columns):
             raise InputMismatchError(
                 f"samples have shape {samples.shape}; the model reads (N, {len(self.columns)})"
             )
+        if len(samples) < self.window_length:
+            raise InputMismatchError(
+                f"{len(samples)} samples, fewer than the model's window of "
+                f"{self.window_length} samples ({self.window_length / self.sample_rate:g} s); "
+                "give a longer recording"
+            )
         filled, ready = apply_gap_rule(samples, self.window_length, self.max_gap)
-        out = np.full((len(samples), 3), np.nan, dtype=np.float32)
+        out = np.full((len(samples), len(self.meta.output_columns)), np.nan, dtype=np.float32)
         ends = np.flatnonzero(ready)
         views = np.lib.stride_tricks.sliding_window_view(filled, self.window_length, axis=0)
         for i in range(0, len(ends), batch):

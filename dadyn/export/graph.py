@@ -114,3 +114,67 @@ def regressor_head(
     b = linear.bias.detach().double().numpy()
     s = np.asarray(std, np.float64) * np.asarray(out, np.float64)
     return AffineHead(w * s[:, None], b * s + np.asarray(mean, np.float64) * out)
+
+
+STD_COLUMNS: tuple[str, ...] = ("std_vx", "std_vy", "std_wz")
+"""The predictive standard deviations a variance-giving row's export outputs after the
+velocity, in the same units."""
+
+
+class GaussianWindowModel(nn.Module):
+    """(B, T, C) raw samples (float64) → (B, 6): ``vx, vy, wz`` and ``std_vx, std_vy, std_wz``
+    (float32, SI) of an ensemble baseline (:class:`~dadyn.models.ensemble.EnsembleRegressor`).
+
+    The ensemble's standardised mean and variance are mapped back as the run maps them: the
+    mean by ``y · std + mean`` times the label scale ``out``, the std by ``√var · std · out``
+    times the run's calibration ``factor`` (ones without calibration).
+    """
+
+    def __init__(
+        self,
+        features: RawFeatures,
+        regressor: nn.Module,
+        mean: np.ndarray,
+        std: np.ndarray,
+        out: np.ndarray,
+        factor: np.ndarray,
+    ) -> None:
+        super().__init__()
+        self.features = features
+        self.regressor = regressor
+        out = np.asarray(out, np.float64)
+        scale = np.asarray(std, np.float64) * out
+        self.register_buffer("mean_scale", torch.from_numpy(scale))
+        self.register_buffer("mean_shift", torch.from_numpy(np.asarray(mean, np.float64) * out))
+        self.register_buffer("std_scale", torch.from_numpy(scale * np.asarray(factor, np.float64)))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        mean, var = self.regressor.mean_and_variance(self.features(x))
+        v = mean.double() * self.mean_scale + self.mean_shift
+        s = var.double().sqrt() * self.std_scale
+        return torch.cat([v, s], dim=1).float()
+
+
+class GyroYawRate(nn.Module):
+    """A window model whose wz is taken from the gyro, as the run's ``head.wz_from`` says
+    (:mod:`dadyn.experiment.yaw_rate`): ``gyro-residual`` adds the window's last raw
+    ``gyro_z`` [rad/s] to the model's wz (its learned residual, in SI), ``gyro`` outputs the
+    last ``gyro_z`` as wz (and, for a model with stds, a NaN ``std_wz``, as the run saves)."""
+
+    def __init__(self, model: nn.Module, gyro_column: int, wz_from: str) -> None:
+        super().__init__()
+        if wz_from not in ("gyro-residual", "gyro"):
+            raise ValueError(f"wz_from must be gyro-residual or gyro, got {wz_from!r}")
+        self.model = model
+        self.gyro_column = gyro_column
+        self.residual = wz_from == "gyro-residual"
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = self.model(x)
+        gyro = x[:, -1, self.gyro_column : self.gyro_column + 1].float()
+        wz = y[:, 2:3] + gyro if self.residual else gyro
+        parts = [y[:, :2], wz]
+        if y.shape[1] > 3:
+            std_wz = y[:, 5:6] if self.residual else torch.full_like(gyro, float("nan"))
+            parts += [y[:, 3:5], std_wz]
+        return torch.cat(parts, dim=1)

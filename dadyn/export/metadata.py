@@ -2,19 +2,23 @@
 
 The sidecar tells a user (or a robot's launch file) what the model reads; the copy embedded in
 the graph (ONNX ``metadata_props``, TorchScript extra file) is what a loader checks the sidecar
-against, so a sidecar edited to disagree with its graph is refused.
+against, so a sidecar edited to disagree with its graph is refused. The sidecar alone also holds
+the model file's SHA-256 (``model_sha256``; a graph cannot hold its own hash), which a loader
+checks before it reads the graph, so a model file changed after export is refused.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import warnings
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from dadyn.export.errors import NotAnExportError
+from dadyn.integrity import sha256_file
 
 EXPORT_KIND = "dadyn-velocity-estimator"
 """The ``kind`` of every dadyn export's metadata."""
@@ -70,6 +74,17 @@ class ExportMeta(BaseModel):
     opset: int | None = None
     input_dtype: Literal["float64"] = "float64"
     output_dtype: Literal["float32"] = "float32"
+    model_sha256: str | None = Field(
+        default=None,
+        pattern=r"^[0-9a-f]{64}$",
+        description="the model file's SHA-256, in the sidecar only (None in the graph's copy, "
+        "and in sidecars written before this field)",
+    )
+
+
+class UncheckedExportWarning(UserWarning):
+    """An export whose sidecar holds no ``model_sha256`` (written by an older dadyn): its
+    model file's bytes cannot be checked."""
 
 
 def config_hash(config: dict[str, Any]) -> str:
@@ -101,7 +116,7 @@ def parse_meta(text: str, where: str) -> ExportMeta:
         return ExportMeta.model_validate(data)
     except ValidationError as exc:
         first = exc.errors()[0]
-        loc = ".".join(str(p) for p in first["loc"])
+        loc = ".".join(str(p) if str(p).isprintable() else repr(str(p)) for p in first["loc"])
         raise NotAnExportError(f"{where}: {loc}: {first['msg']}") from exc
 
 
@@ -113,9 +128,35 @@ def read_sidecar(model_path: Path) -> ExportMeta:
     return parse_meta(side.read_text(encoding="utf-8"), str(side))
 
 
+def check_model_hash(meta: ExportMeta, model_path: Path) -> None:
+    """Refuse a model file whose SHA-256 is not the sidecar's ``model_sha256``; warn, once,
+    when the sidecar holds none."""
+    side = sidecar_of(model_path)
+    if meta.model_sha256 is None:
+        warnings.warn(
+            UncheckedExportWarning(
+                f"{side} holds no model_sha256 (written by an older dadyn): the bytes of "
+                f"{model_path.name} are not checked; export the run again to add it"
+            ),
+            stacklevel=3,
+        )
+        return
+    digest = sha256_file(model_path)
+    if digest != meta.model_sha256:
+        raise NotAnExportError(
+            f"{model_path} is not the file its sidecar {side.name} vouches for: its SHA-256 is "
+            f"{digest[:12]}…, the sidecar's model_sha256 {meta.model_sha256[:12]}… (the file "
+            "changed after export); export the run again"
+        )
+
+
 def check_agrees(sidecar: ExportMeta, embedded: ExportMeta, model_path: Path) -> None:
-    """Refuse a sidecar whose fields differ from the metadata embedded in the graph."""
-    a, b = sidecar.model_dump(), embedded.model_dump()
+    """Refuse a sidecar whose fields (the model's hash aside) differ from the metadata
+    embedded in the graph."""
+    a, b = (
+        sidecar.model_dump(exclude={"model_sha256"}),
+        embedded.model_dump(exclude={"model_sha256"}),
+    )
     diff = [f"{k} {a[k]!r} ≠ {b[k]!r}" for k in a if a[k] != b[k]]
     if diff:
         raise NotAnExportError(

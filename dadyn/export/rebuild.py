@@ -31,13 +31,18 @@ from dadyn.experiment import (
     SupervisedRow,
     TrainedAutoencoder,
     build_autoencoder,
+    build_regressor,
     label_scales,
     load_dataset,
     resolve_rows,
 )
+from dadyn.experiment.yaw_rate import GYRO_FEATURE
 from dadyn.export.errors import ExportError
 from dadyn.export.graph import (
+    STD_COLUMNS,
     AffineHead,
+    GaussianWindowModel,
+    GyroYawRate,
     RawFeatures,
     RawWindowModel,
     input_columns,
@@ -45,6 +50,7 @@ from dadyn.export.graph import (
     regressor_head,
 )
 from dadyn.models.baseline import Regressor
+from dadyn.models.ensemble import EnsembleRegressor
 from dadyn.progress import NullReporter
 from dadyn.registry import registry
 from dadyn.train import History, LabelScaler
@@ -54,7 +60,7 @@ from dadyn.train import History, LabelScaler
 class RebuiltRow:
     """A row of a run as one raw-input model, with what its metadata needs."""
 
-    model: RawWindowModel
+    model: torch.nn.Module
     name: str
     config: ExperimentConfig
     config_json: dict[str, Any]
@@ -62,6 +68,8 @@ class RebuiltRow:
     columns: list[str]
     sample_rate: float
     encoder_name: str
+    output_columns: tuple[str, ...] = ("vx", "vy", "wz")
+    """What the model outputs: the velocity, then its std for a row that gives a variance."""
 
 
 def _read_run(run_dir: Path) -> tuple[dict[str, Any], dict[str, dict[str, torch.Tensor]]]:
@@ -169,23 +177,27 @@ def _probe_row(
 
 def _supervised_row(
     spec: SupervisedRow, ctx: RowContext, weights: dict[str, dict[str, torch.Tensor]]
-) -> tuple[torch.nn.Module, AffineHead]:
+) -> tuple[Regressor | EnsembleRegressor, LabelScaler]:
+    """The row's trained network (a regressor or the ensemble) and its label scaler."""
     if spec.name not in weights:
         raise ExportError(f"row {spec.name!r}: weights.pt holds no weights for it")
-    enc, window = ctx.config.baseline_encoder, ctx.config.window.length
-    encoder = registry("encoders").create(
-        enc.name, enc.params, n_features=ctx.data.n_features, window=window
-    )
-    model = Regressor(encoder)
+    model = build_regressor(ctx.config, ctx.data)
     _load(model, weights[spec.name], spec.name, spec.name)
     model.eval()
     sets = ctx.windows(spec.trains_on, "train")
     ys = [s.labelled().y() / ctx.divisor(s) for s in sets]
-    scaler = LabelScaler.fit(torch.cat(ys))
-    head = regressor_head(
-        model.out, scaler.mean.numpy(), scaler.std.numpy(), ctx.label_scales["target"]
-    )
-    return model.encoder, head
+    return model, LabelScaler.fit(torch.cat(ys))
+
+
+def _calibration(run_dir: Path, row: str) -> np.ndarray:
+    """The std factors the run's calibration gave ``row`` (``results.json`` diagnostics;
+    ones when the run calibrated nothing)."""
+    try:
+        stats = json.loads((run_dir / "results.json").read_text(encoding="utf-8"))
+        stats = stats["diagnostics"][row]
+    except (OSError, ValueError, KeyError, TypeError):
+        stats = {}
+    return np.array([float(stats.get(f"calibration_{c}", 1.0)) for c in ("vx", "vy", "wz")])
 
 
 def rebuild_row(run_dir: Path | str, name: str) -> RebuiltRow:
@@ -199,28 +211,37 @@ def rebuild_row(run_dir: Path | str, name: str) -> RebuiltRow:
     run_dir = Path(run_dir)
     config_json, weights = _read_run(run_dir)
     config = ExperimentConfig.model_validate(config_json)
-    if config.head.wz_from != "model":
-        raise ExportError(
-            f"{run_dir}: the run's rows take wz from the gyro (head.wz_from="
-            f"{config.head.wz_from}), which export has no graph form for yet; export a run "
-            "with head.wz_from=model"
-        )
     spec = _spec(name, config)
     data = load_dataset(config)
     _check_scalings(run_dir, data)
     ctx = _context(config, data)
-    if isinstance(spec, ProbeRow):
-        encoder, head = _probe_row(spec, ctx, weights)
-        encoder_name = config.encoder.name
-    else:
-        encoder, head = _supervised_row(spec, ctx, weights)
-        encoder_name = config.baseline_encoder.name
     names = data.target.feature_names
     columns = input_columns(names)
     scaling = data.target.scaling
     features = RawFeatures(columns, names, scaling.offset, scaling.scale)
-    model = RawWindowModel(features, encoder, head).eval()
+    outputs: tuple[str, ...] = ("vx", "vy", "wz")
+    out_scale = ctx.label_scales["target"]
+    model: torch.nn.Module
+    if isinstance(spec, ProbeRow):
+        encoder, head = _probe_row(spec, ctx, weights)
+        encoder_name = config.encoder.name
+        model = RawWindowModel(features, encoder, head).eval()
+    else:
+        net, scaler = _supervised_row(spec, ctx, weights)
+        encoder_name = config.baseline_encoder.name
+        mean, std = scaler.mean.numpy(), scaler.std.numpy()
+        if isinstance(net, EnsembleRegressor):
+            factor = _calibration(run_dir, name)
+            model = GaussianWindowModel(features, net, mean, std, out_scale, factor).eval()
+            outputs += STD_COLUMNS
+        else:
+            head = regressor_head(net.out, mean, std, out_scale)
+            model = RawWindowModel(features, net.encoder, head).eval()
+    if config.head.wz_from != "model" and spec.learns:
+        model = GyroYawRate(model, columns.index(GYRO_FEATURE), config.head.wz_from).eval()
     from dadyn.folder_robot import resolve_robot
 
     rate = resolve_robot(config.target.name, config.target.params).descriptor().sample_rate
-    return RebuiltRow(model, name, config, config_json, data, columns, float(rate), encoder_name)
+    return RebuiltRow(
+        model, name, config, config_json, data, columns, float(rate), encoder_name, outputs
+    )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import io
 import warnings
 from pathlib import Path
@@ -16,6 +17,7 @@ from dadyn.export.errors import ExportError
 from dadyn.export.metadata import (
     METADATA_KEY,
     ONNX_OPSET,
+    OUTPUT_UNITS,
     ExportMeta,
     Format,
     config_hash,
@@ -40,6 +42,8 @@ def export_meta(row: RebuiltRow, fmt: Format) -> ExportMeta:
         robot=row.data.target.robot,
         input_columns=row.columns,
         input_units=[column_unit(c) for c in row.columns],
+        output_columns=list(row.output_columns),
+        output_units=list(OUTPUT_UNITS) * (len(row.output_columns) // len(OUTPUT_UNITS)),
         feature_names=row.data.target.feature_names,
         sample_rate=row.sample_rate,
         window_length=row.config.window.length,
@@ -137,8 +141,8 @@ def _self_check(row: RebuiltRow, path: Path) -> float:
 
 
 def write_export(row: RebuiltRow, fmt: Format, out: Path | str, *, force: bool = False) -> Path:
-    """Write ``row`` as ``out`` (``fmt``) and ``out.json``, then load it back and check it
-    predicts what the model does on random windows.
+    """Write ``row`` as ``out`` (``fmt``) and ``out.json`` (the metadata and the model file's
+    SHA-256), then load it back and check it predicts what the model does on random windows.
 
     Raises
     ------
@@ -155,6 +159,7 @@ def write_export(row: RebuiltRow, fmt: Format, out: Path | str, *, force: bool =
     meta = export_meta(row, fmt)
     data = onnx_bytes(row, meta) if fmt == "onnx" else torchscript_bytes(row, meta)
     atomic_write_bytes(out, data, force=force)
-    atomic_write_text(side, meta_json(meta), force=force)
+    vouched = meta.model_copy(update={"model_sha256": hashlib.sha256(data).hexdigest()})
+    atomic_write_text(side, meta_json(vouched), force=force)
     _self_check(row, out)
     return out

@@ -43,7 +43,10 @@ class ImportReport(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     source: str
-    source_format: Literal["csv", "parquet", "rosbag1", "rosbag2", "mcap"]
+    source_format: str = Field(
+        description="what the format's reader found: csv, parquet, rosbag1, rosbag2, mcap, or "
+        "a format plugin's own name for it"
+    )
     source_sha256: str
     mapping: str
     recording: str = Field(description="the recording table written")

@@ -8,7 +8,7 @@ numbers against an independent computation) and a ``plot_*`` function returning 
 from __future__ import annotations
 
 import io
-from collections.abc import Mapping, Sequence
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -307,13 +307,15 @@ def plot_trajectories(
     *,
     title: str,
     colors: Mapping[str, str] | None = None,
+    dashed: Collection[str] = (),
 ) -> Figure:
     """Dead-reckoned tracks against the camera's ((N, 2) x, y [m], NaN where no pose; drawn
     as dots, so that its outliers stay single points), each labelled with its final and mean
     position error as % of the distance travelled.
 
-    A track's colour is ``colors[name]`` where given, else its model colour; the start (the
-    first track's first point) is a black dot.
+    A track's colour is ``colors[name]`` where given, else its model colour; the tracks named
+    in ``dashed`` (the fused ones) are dashed; the start (the first track's first point) is a
+    black dot.
     """
     fig = new_figure(6.5, 5.5)
     ax = fig.add_subplot()
@@ -326,6 +328,7 @@ def plot_trajectories(
             track.estimate[:, 1],
             color=color,
             lw=1.2,
+            ls="--" if name in dashed else "-",
             label=f"{name}: final {track.final_error_pct:.1f} %, mean {track.mean_error_pct:.1f} %",
         )
     if tracks:

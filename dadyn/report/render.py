@@ -8,7 +8,6 @@ render replaces them, atomically.
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass
 from html import escape
 from pathlib import Path
@@ -28,10 +27,19 @@ from dadyn.evaluate import (
     yardsticks_of,
 )
 from dadyn.export.dead_reckoning import Track
+from dadyn.names import file_stem
 from dadyn.report import html
+from dadyn.report.odometry import (
+    FUSED,
+    fused_note,
+    fused_table_rows,
+    nees_table,
+    write_dead_reckoning,
+)
 from dadyn.report.plots import (
     alignment_panels,
     figure_bytes,
+    model_color,
     plot_alignment,
     plot_errors,
     plot_predictions,
@@ -40,7 +48,13 @@ from dadyn.report.plots import (
 )
 from dadyn.report.saved import SavedRun, load_run
 from dadyn.report.tables import HEADERS, YARDSTICK_NAMES, cell, markdown_table
-from dadyn.report.tracks import TRUE_VELOCITY, RecordingTracks, label_free_rows, run_tracks
+from dadyn.report.tracks import (
+    TRUE_VELOCITY,
+    RecordingTracks,
+    label_free_rows,
+    odometry_config,
+    run_tracks,
+)
 
 PLOTS_DIR = "plots"
 DEFAULT_SMOOTH_S = 2.0
@@ -60,7 +74,7 @@ class RenderedPlot:
 
 
 def _file_stem(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", text).strip("._") or "recording"
+    return file_stem(text, "recording")
 
 
 def _names(run: SavedRun) -> tuple[str, str]:
@@ -89,11 +103,13 @@ def _stems(recordings: list[str]) -> dict[str, str]:
 
 def _drawn(run: SavedRun, rec: RecordingTracks) -> dict[str, Track]:
     """The tracks a trajectory figure draws: the label-free rows' (every row's when the run
-    has none, or its row list cannot be read) and the simulator's."""
+    has none, or its row list cannot be read) and the simulator's, then their fused tracks."""
     free = label_free_rows(run)
     rows = [m for m in rec.tracks if m != TRUE_VELOCITY]
     keep = set(free) & set(rows) if free else set(rows)
-    return {m: t for m, t in rec.tracks.items() if m in keep or m == TRUE_VELOCITY}
+    out = {m: t for m, t in rec.tracks.items() if m in keep or m == TRUE_VELOCITY}
+    out.update({m + FUSED: r.track for m, r in rec.fused.items() if m in out})
+    return out
 
 
 def _trajectory_plots(
@@ -108,12 +124,17 @@ def _trajectory_plots(
             if TRUE_VELOCITY in drawn
             else ""
         )
+        integrated = [m for m in drawn if m in rec.tracks]
+        colors = {m: model_color(m, integrated) for m in integrated}
+        colors[TRUE_VELOCITY] = "0.6"
+        colors.update({m + FUSED: colors[m] for m in integrated})
         fig = plot_trajectories(
             rec.camera,
             drawn,
             title=f"{target}, test recording {rec.recording}: dead reckoning, "
             f"{distance:.1f} m travelled",
-            colors={TRUE_VELOCITY: "0.6"},
+            colors=colors,
+            dashed=[m for m in drawn if m.endswith(FUSED)],
         )
         out.append(
             _render(
@@ -124,9 +145,10 @@ def _trajectory_plots(
                 "velocity (vx, vy), rotated by the IMU heading (turned to the camera's at the "
                 "start) and integrated (forward Euler) from the first camera pose after the "
                 "first window end, each prediction held until the next window end; the camera "
-                f"poses as black dots{truth}. Errors: the final and the mean distance to the "
-                "camera track, as % of the distance travelled along it (sampled once a "
-                "second).",
+                f"poses as black dots{truth}. Dashed: the same estimates through the "
+                "fused-odometry filter (docs/odometry.md). Errors: the final and the mean "
+                "distance to the camera track, as % of the distance travelled along it "
+                "(sampled once a second).",
             )
         )
     return out
@@ -332,10 +354,10 @@ def dead_reckoning_table(
             f"{np.mean([t.mean_error_pct for t in done]):.1f}"
         )
         rows.append([m, labels, *(_track_cell(t) for t in found), mean])
-    return header, rows
+    return header, rows + fused_table_rows(tracks, {r[0]: r[1] for r in rows})
 
 
-def _dead_reckoning_note(tracks: list[RecordingTracks]) -> str:
+def _dead_reckoning_note(run: SavedRun, tracks: list[RecordingTracks]) -> str:
     travelled = ", ".join(
         f"{rec.recording} {next(iter(rec.tracks.values())).distance:.1f} m" for rec in tracks
     )
@@ -344,6 +366,7 @@ def _dead_reckoning_note(tracks: list[RecordingTracks]) -> str:
         "integrated into a planar track from the first camera pose after the first window "
         "end: final and mean distance to the camera track, as % of the distance travelled "
         f"along it ({travelled}). Target labels: whether the row was fitted on any."
+        + (" " + fused_note(odometry_config(run)) if any(rec.fused for rec in tracks) else "")
     )
 
 
@@ -419,9 +442,12 @@ def report_markdown(
     if tracks:
         parts += [
             "### Dead reckoning\n",
-            _dead_reckoning_note(tracks) + "\n",
+            _dead_reckoning_note(run, tracks) + "\n",
             _md_table(*dead_reckoning_table(run, tracks), numeric_from=2),
         ]
+        header, rows = nees_table(tracks)
+        if rows:
+            parts.append(_md_table(header, rows, numeric_from=1))
     parts.append("## Plots\n")
     for p in plots:
         parts += [
@@ -469,9 +495,12 @@ def report_html(
         header, rows = dead_reckoning_table(run, tracks)
         body += [
             "<h3>Dead reckoning</h3>",
-            f"<p>{escape(_dead_reckoning_note(tracks))}</p>",
+            f"<p>{escape(_dead_reckoning_note(run, tracks))}</p>",
             html.table(header, rows, numeric=[False, False] + [True] * (len(header) - 2)),
         ]
+        header, rows = nees_table(tracks)
+        if rows:
+            body.append(html.table(header, rows, numeric=[False] + [True] * (len(header) - 1)))
     body.append("<h2>Plots</h2>")
     for p in plots:
         body += [f"<h3>{escape(p.title)}</h3>", html.figure(p.png, alt=p.title, caption=p.caption)]
@@ -505,6 +534,10 @@ def render_run(
         written.append(atomic_write_bytes(plot_dir / f"{p.name}.svg", p.svg, force=True))
     md = atomic_write_text(out / "report.md", report_markdown(run, plots, tracks), force=True)
     page = atomic_write_text(out / "report.html", report_html(run, plots, tracks), force=True)
+    if any(rec.fused for rec in tracks):
+        config = odometry_config(run)
+        md_page = [md, page, write_dead_reckoning(out, tracks, label_free_rows(run), config)]
+        return [*md_page, *written]
     return [md, page, *written]
 
 

@@ -31,6 +31,9 @@ for the columns :data:`TRACK_COLUMNS` (and the simulator's ``true_vx``, ``true_v
 ``true_wz`` where recorded), one value a sample. Optional: older run folders lack it and their
 reports draw no trajectory."""
 
+STD_PREFIX = "std/"
+"""Keys of ``predictions.npz`` that hold a row's predictive std, not its predictions."""
+
 TRACK_COLUMNS: tuple[str, ...] = ("time", "yaw", "pose_x", "pose_y", "pose_yaw")
 """What each recording of :data:`TRACKS_FILE` must hold."""
 
@@ -81,6 +84,9 @@ class SavedRun:
     manifest: dict[str, Any]
     results: dict[str, Any] = field(default_factory=dict)
     tracks: dict[str, pd.DataFrame] = field(default_factory=dict)
+    stds: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    """Model → recording → predictive ``std_vx, std_vy, std_wz`` (``std/<model>/<rid>`` in
+    ``predictions.npz``), for the rows that give a variance."""
 
     @property
     def config(self) -> dict[str, Any]:
@@ -285,9 +291,11 @@ def load_run(path: Path | str) -> SavedRun:
     table = _read_csv(path / "results.csv")
     _check_table(path / "results.csv", table)
     predictions: dict[str, dict[str, np.ndarray]] = {}
+    stds: dict[str, dict[str, np.ndarray]] = {}
     for key, arr in _read_npz(path / "predictions.npz").items():
-        model, _, rid = key.partition("/")
-        predictions.setdefault(model, {})[rid] = arr
+        into = stds if key.startswith(STD_PREFIX) else predictions
+        model, _, rid = key.removeprefix(STD_PREFIX).partition("/")
+        into.setdefault(model, {})[rid] = arr
     embeddings = _read_npz(path / "embeddings.npz")
     lacking = [k for k in EMBEDDING_KEYS if k not in embeddings]
     if lacking:
@@ -311,4 +319,5 @@ def load_run(path: Path | str) -> SavedRun:
         manifest=manifest,
         results=results,
         tracks=_read_tracks(path / TRACKS_FILE),
+        stds=stds,
     )

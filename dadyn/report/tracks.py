@@ -7,22 +7,37 @@ samples without an estimate (:func:`dadyn.export.dead_reckoning.on_samples`,
 :func:`~dadyn.export.dead_reckoning.dead_reckon`). Where the recording holds the simulator's
 true velocity, it is integrated the same way, at the same samples, as a reference: what the
 integration and the heading alone leave.
+
+Where the recording holds the filter's inputs (``gyro_z``; tracks.npz of a run written since
+the fused-odometry filter), each label-free row's estimates, the true velocity and the gyro
+alone also go through the filter (:func:`dadyn.export.dead_reckoning.fuse`, docs/odometry.md)
+with the target robot's sensor figures (:func:`dadyn.odometry.from_descriptor`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
 from dadyn.data.schema import TRUTH_COLUMNS
 from dadyn.errors import DadynError
-from dadyn.export.dead_reckoning import Track, dead_reckon, has_poses, on_samples
+from dadyn.export.dead_reckoning import FusedResult, Track, dead_reckon, fuse, has_poses, on_samples
+from dadyn.odometry import OdometryConfig, OdometryInputError, from_descriptor
 from dadyn.report.saved import SavedRun
+
+
+class FusedTrackWarning(UserWarning):
+    """A row whose estimates the filter refuses (e.g. a saved std of zero): the report goes
+    on without its fused track and says why."""
+
 
 TRUE_VELOCITY = "true velocity (simulator)"
 """The reference track's name: the simulator's velocity at the rows' samples."""
+GYRO_ONLY = "gyro alone (no velocity)"
+"""The filter's floor without any velocity update: heading from the gyro, the position held."""
 
 
 @dataclass(frozen=True)
@@ -37,11 +52,15 @@ class RecordingTracks:
         (N, 2) camera x, y [m] over the whole recording, NaN where no pose.
     tracks
         Row → its track, in the run's row order, then :data:`TRUE_VELOCITY` where recorded.
+    fused
+        The label-free rows', :data:`TRUE_VELOCITY`'s and :data:`GYRO_ONLY`'s fused tracks
+        (empty without the filter's inputs).
     """
 
     recording: str
     camera: np.ndarray
     tracks: dict[str, Track]
+    fused: dict[str, FusedResult] = field(default_factory=dict)
 
 
 def label_free_rows(run: SavedRun) -> list[str] | None:
@@ -59,37 +78,111 @@ def label_free_rows(run: SavedRun) -> list[str] | None:
     return [m for m in run.predictions if m in free]
 
 
-def _track(table: pd.DataFrame, at: np.ndarray, velocity: np.ndarray) -> Track | None:
-    """``velocity`` at the time stamps ``at`` dead-reckoned over ``table``; None where it
-    cannot start (no sample with an estimate and a pose) or ``at`` is not the table's."""
+def odometry_config(run: SavedRun) -> OdometryConfig:
+    """The filter's figures for ``run``'s target robot (its descriptor's sensors), or the
+    defaults where the robot cannot be resolved again."""
+    from dadyn.experiment import ExperimentConfig
+    from dadyn.folder_robot import resolve_robot
+    from dadyn.registry import PluginError
+
     try:
-        return dead_reckon(table, on_samples(table["time"].to_numpy(float), at, velocity))
-    except ValueError:
+        target = ExperimentConfig.model_validate(run.config).target
+        return from_descriptor(resolve_robot(target.name, target.params).descriptor())
+    except (KeyError, PluginError, DadynError, ValueError):
+        return OdometryConfig()
+
+
+def _fused(
+    table: pd.DataFrame,
+    velocity: np.ndarray | None,
+    variance: np.ndarray | None,
+    config: OdometryConfig,
+    log: str,
+) -> FusedResult | None:
+    try:
+        return fuse(table, velocity, config, variance=variance, log=log)
+    except OdometryInputError as err:
+        warnings.warn(f"no fused track: {err}", FusedTrackWarning, stacklevel=2)
         return None
 
 
-def recording_tracks(run: SavedRun, recording: str) -> RecordingTracks | None:
+def _fused_tracks(
+    table: pd.DataFrame,
+    placed: dict[str, np.ndarray],
+    variances: dict[str, np.ndarray],
+    free: list[str] | None,
+    config: OdometryConfig,
+    recording: str,
+) -> dict[str, FusedResult]:
+    """The filter over the label-free rows (every row when unknown; with their predictive
+    variance where the run saved one), the truth and the gyro alone."""
+    if "gyro_z" not in table.columns:
+        return {}
+    names = [m for m in placed if free is None or m in free or m == TRUE_VELOCITY]
+    inputs: dict[str, np.ndarray | None] = {m: placed[m] for m in names}
+    inputs[GYRO_ONLY] = None
+    out = {
+        m: _fused(table, v, variances.get(m), config, f"{recording} ({m})")
+        for m, v in inputs.items()
+    }
+    return {m: r for m, r in out.items() if r is not None}
+
+
+def recording_tracks(
+    run: SavedRun,
+    recording: str,
+    config: OdometryConfig | None = None,
+    free: list[str] | None = None,
+) -> RecordingTracks | None:
     """The tracks of ``recording``; None without poses, or without the predictions' time
-    stamps to place them at."""
+    stamps to place them at. ``config``: the filter's (:func:`odometry_config`); ``free``:
+    the rows to fuse (:func:`label_free_rows`)."""
     table = run.tracks.get(recording)
     at = run.time(recording)
     if table is None or at is None or not has_poses(table):
         return None
     time = table["time"].to_numpy(float)
-    out: dict[str, Track] = {}
+    placed: dict[str, np.ndarray] = {}
     for model, recs in run.predictions.items():
-        if recording in recs and (track := _track(table, at, recs[recording])) is not None:
-            out[model] = track
+        if recording in recs:
+            placed[model] = _placed(time, at, recs[recording])
     if all(c in table.columns for c in TRUTH_COLUMNS):
         idx = np.searchsorted(time, at).clip(0, len(time) - 1)
-        truth = table[list(TRUTH_COLUMNS)].to_numpy(float)[idx]
-        if (track := _track(table, at, truth)) is not None:
-            out[TRUE_VELOCITY] = track
+        placed[TRUE_VELOCITY] = _placed(time, at, table[list(TRUTH_COLUMNS)].to_numpy(float)[idx])
+    out: dict[str, Track] = {}
+    for model, velocity in placed.items():
+        if np.isfinite(velocity).any() and (track := _integrated(table, velocity)) is not None:
+            out[model] = track
+    variances = {
+        m: _placed(time, at, recs[recording][:, :2] ** 2)
+        for m, recs in run.stds.items()
+        if m in out and recording in recs
+    }
+    fused = _fused_tracks(
+        table, {m: placed[m] for m in out}, variances, free, config or OdometryConfig(), recording
+    )
     camera = table[["pose_x", "pose_y"]].to_numpy(float)
-    return RecordingTracks(recording, camera, out) if out else None
+    return RecordingTracks(recording, camera, out, fused) if out else None
+
+
+def _placed(time: np.ndarray, at: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+    """``velocity`` at ``at`` on ``time``'s samples; all NaN when ``at`` is not the table's."""
+    try:
+        return on_samples(time, at, velocity)
+    except ValueError:
+        return np.full((len(time), velocity.shape[1]), np.nan)
+
+
+def _integrated(table: pd.DataFrame, velocity: np.ndarray) -> Track | None:
+    try:
+        return dead_reckon(table, velocity)
+    except ValueError:
+        return None
 
 
 def run_tracks(run: SavedRun) -> list[RecordingTracks]:
     """Every test recording's tracks that ``run`` can draw, in the order of its recordings."""
-    found = (recording_tracks(run, rid) for rid in run.recordings)
+    config = odometry_config(run)
+    free = label_free_rows(run)
+    found = (recording_tracks(run, rid, config, free) for rid in run.recordings)
     return [t for t in found if t is not None]

@@ -23,7 +23,6 @@ import hashlib
 import json
 import multiprocessing
 import os
-import re
 import shutil
 import signal
 import sys
@@ -31,14 +30,16 @@ import threading
 import time
 import uuid
 import warnings
+from collections.abc import Callable, Mapping
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
-
-import numpy as np
+from typing import Any
 
 from dadyn.data.io import read_recording_folder, sidecar_path, write_recording
-from dadyn.data.recording import Recording, Split
+from dadyn.data.recording import Recording
+from dadyn.errors import Notice
+from dadyn.paths import CACHE_ENV, cache_home
 from dadyn.robot import RobotDescriptor
 from dadyn.sim.params import (
     DEFAULT_SENSOR_MODEL,
@@ -47,19 +48,44 @@ from dadyn.sim.params import (
     SensorModel,
     SimSettings,
 )
+from dadyn.sim.plan import (
+    N_TEST,
+    TEST_MINUTES,
+    TRAIN_CHUNK_MINUTES,
+    VAL_MINUTES,
+    PlannedRecording,
+    SplitMinutes,
+    dataset_plan,
+    resolve_splits,
+)
+from dadyn.sim.scratch import remove_stale_scratch
 from dadyn.sim.version import SIM_VERSION
 
-TRAIN_CHUNK_MINUTES = 5.0
-VAL_MINUTES = 3.0
-TEST_MINUTES = 4.0
-N_TEST = 3
+__all__ = [
+    "CACHE_ENV",
+    "MANIFEST",
+    "N_TEST",
+    "TEST_MINUTES",
+    "TRAIN_CHUNK_MINUTES",
+    "VAL_MINUTES",
+    "CacheWarning",
+    "FirstUseNotice",
+    "PlannedRecording",
+    "SplitMinutes",
+    "TwinFigures",
+    "cache_problems",
+    "cache_root",
+    "dataset_key",
+    "dataset_plan",
+    "default_dataset",
+    "simulate_dataset",
+    "total_minutes",
+]
+
 MANIFEST = "dataset.json"
 """Written last into a dataset folder; a cached folder without it is not used."""
-CACHE_ENV = "DADYN_CACHE_DIR"
 PR_SET_PDEATHSIG = 1
 """Linux ``prctl`` option: the signal a process receives when its parent dies."""
-_SCRATCH = re.compile(r"^\.(?P<name>.+)\.(?:tmp|stale)-(?P<pid>\d+)-[0-9a-f]{8}$")
-"""Temporary (``tmp``) and discarded (``stale``) folders of a build, named with its pid."""
 
 
 class CacheWarning(UserWarning):
@@ -67,56 +93,22 @@ class CacheWarning(UserWarning):
     older cache's manifest was given its file hashes."""
 
 
-_SPLIT_CODE = {"train": 0, "val": 1, "test": 2}
+class FirstUseNotice(Notice):
+    """A dataset is simulated into the cache on first use: its robot, size and folder."""
 
 
 @dataclass(frozen=True)
-class PlannedRecording:
-    """One recording of a dataset plan."""
+class TwinFigures:
+    """A twin's hydrodynamic figures per recording id and its metadata (the figures' ranges,
+    whether they were drawn): what a twin dataset adds to the cache key and the manifest."""
 
-    recording_id: str
-    split: Split
-    minutes: float
-    scenario: str
-    program_seed: int
-    seed: int
+    per_recording: Mapping[str, HydroParams]
+    metadata: Mapping[str, Any]
 
-
-def _robot_code(robot: str) -> int:
-    return int.from_bytes(hashlib.sha256(robot.encode()).digest()[:4], "little")
-
-
-def dataset_plan(minutes: float, seed: int, *, robot: str) -> list[PlannedRecording]:
-    """The recordings of ``robot``'s dataset with ``minutes`` of training data.
-
-    Seeds come from ``SeedSequence([seed, robot, split, index])``: two robots get independent
-    programs (as two real robots swim different trajectories), and adding training minutes
-    leaves the validation and test recordings unchanged.
-    """
-    if minutes <= 0:
-        raise ValueError(f"minutes must be positive, got {minutes}")
-    n_train = max(1, round(minutes / TRAIN_CHUNK_MINUTES))
-    parts: list[tuple[Split, int, float]] = [
-        ("train", i, minutes / n_train) for i in range(n_train)
-    ]
-    parts += [("val", 0, VAL_MINUTES)]
-    parts += [("test", i, TEST_MINUTES) for i in range(N_TEST)]
-    plan = []
-    for split, i, length in parts:
-        program_seed, sensor_seed = np.random.SeedSequence(
-            [seed, _robot_code(robot), _SPLIT_CODE[split], i]
-        ).generate_state(2)
-        plan.append(
-            PlannedRecording(
-                recording_id=f"{split}-{i:03d}",
-                split=split,
-                minutes=length,
-                scenario="mixed",
-                program_seed=int(program_seed),
-                seed=int(sensor_seed),
-            )
-        )
-    return plan
+    def manifest(self) -> dict[str, Any]:
+        """The manifest's ``twin`` entry: the metadata and each recording's figures."""
+        figures = {k: h.model_dump(mode="json") for k, h in self.per_recording.items()}
+        return {**self.metadata, "hydrodynamics": figures}
 
 
 def dataset_key(
@@ -127,25 +119,29 @@ def dataset_key(
     seed: int,
     settings: SimSettings = DEFAULT_SETTINGS,
     sensor_model: SensorModel = DEFAULT_SENSOR_MODEL,
+    twin: TwinFigures | None = None,
+    splits: SplitMinutes | None = None,
 ) -> str:
-    """Hash of everything that decides a dataset: robot, physics, version, settings, plan."""
+    """Hash of everything that decides a dataset: robot, physics, version, settings, plan (and
+    a twin's figures per recording and metadata)."""
     from dadyn.sim.simulate import config_hash, short_hash
 
-    return short_hash(
-        {
-            "config": config_hash(descriptor, hydro, settings, sensor_model),
-            "seed": seed,
-            "minutes": minutes,
-            "plan": [asdict(p) for p in dataset_plan(minutes, seed, robot=descriptor.name)],
-        }
-    )
+    payload: dict[str, Any] = {
+        "config": config_hash(descriptor, hydro, settings, sensor_model),
+        "seed": seed,
+        "minutes": minutes,
+        "plan": [
+            asdict(p) for p in dataset_plan(minutes, seed, robot=descriptor.name, splits=splits)
+        ],
+    }
+    if twin is not None:
+        payload["twin"] = twin.manifest()
+    return short_hash(payload)
 
 
 def cache_root() -> Path:
     """``$DADYN_CACHE_DIR/sim``, or ``~/.cache/dadyn/sim``."""
-    env = os.environ.get(CACHE_ENV)
-    base = Path(env).expanduser() if env else Path.home() / ".cache" / "dadyn"
-    return base / "sim"
+    return cache_home() / "sim"
 
 
 def _simulate_one(
@@ -224,6 +220,8 @@ def simulate_dataset(
     workers: int = 2,
     settings: SimSettings = DEFAULT_SETTINGS,
     sensor_model: SensorModel = DEFAULT_SENSOR_MODEL,
+    twin: TwinFigures | None = None,
+    splits: SplitMinutes | None = None,
 ) -> list[Path]:
     """Simulate a dataset and write it as canonical Parquet recordings into ``out_dir``.
 
@@ -232,8 +230,8 @@ def simulate_dataset(
     descriptor, hydro
         The robot and its hydrodynamic parameters.
     minutes
-        Minutes of training data (split into recordings of about 5 min); validation (3 min)
-        and test (3 × 4 min) recordings come on top.
+        Minutes of training data (split into recordings of about 5 min); the validation and
+        test recordings of ``splits`` (default 3 min and 3 × 4 min) come on top.
     seed
         Dataset seed: every recording's program and sensor seeds derive from it.
     out_dir
@@ -246,6 +244,9 @@ def simulate_dataset(
         Processes simulating recordings in parallel (1: in this process).
     settings, sensor_model
         Simulator settings and error-process shapes.
+    twin
+        A twin's figures per recording (:mod:`dadyn.sim.twin`), used instead of ``hydro``, and
+        its metadata, both written into the manifest.
 
     Returns
     -------
@@ -258,33 +259,44 @@ def simulate_dataset(
         A target exists and ``force`` is false.
     """
     out = Path(out_dir)
-    plan = dataset_plan(minutes, seed, robot=descriptor.name)
+    plan = dataset_plan(minutes, seed, robot=descriptor.name, splits=splits)
     paths = [out / f"{p.recording_id}.parquet" for p in plan]
     if not force:
         _refuse_existing(out, paths)
     out.mkdir(parents=True, exist_ok=True)
+    chosen = dict(twin.per_recording) if twin is not None else {}
     tasks = [
-        (descriptor, hydro, p, path, force, settings, sensor_model)
+        (descriptor, chosen.get(p.recording_id, hydro), p, path, force, settings, sensor_model)
         for p, path in zip(plan, paths, strict=True)
     ]
     order = sorted(range(len(tasks)), key=lambda i: -plan[i].minutes)
-    if workers <= 1:
-        for i in order:
-            _simulate_one(tasks[i])
-    else:
-        warm_up(descriptor, hydro, settings)
-        with ProcessPoolExecutor(
-            max_workers=workers,
-            mp_context=_context(),
-            initializer=die_with_parent,
-            initargs=(os.getpid(),),
-        ) as pool:
-            list(pool.map(_simulate_one, [tasks[i] for i in order]))
+    _run_tasks([tasks[i] for i in order], workers, lambda: warm_up(descriptor, hydro, settings))
     key = dataset_key(
-        descriptor, hydro, minutes=minutes, seed=seed, settings=settings, sensor_model=sensor_model
+        descriptor, hydro, minutes=minutes, seed=seed, settings=settings,
+        sensor_model=sensor_model, twin=twin, splits=splits,
+    )  # fmt: skip
+    extra = {"twin": twin.manifest()} if twin is not None else None
+    _write_manifest(
+        out, descriptor.name, seed=seed, minutes=minutes, key=key, plan=plan, extra=extra
     )
-    _write_manifest(out, descriptor.name, seed=seed, minutes=minutes, key=key, plan=plan)
     return paths
+
+
+def _run_tasks(tasks: list[Any], workers: int, warm: Callable[[], None]) -> None:
+    """Simulate ``tasks`` in order, in this process (``workers`` ≤ 1) or in a pool of worker
+    processes started after ``warm`` (the kernel compiled once, before they fork)."""
+    if workers <= 1:
+        for task in tasks:
+            _simulate_one(task)
+        return
+    warm()
+    with ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=_context(),
+        initializer=die_with_parent,
+        initargs=(os.getpid(),),
+    ) as pool:
+        list(pool.map(_simulate_one, tasks))
 
 
 def _refuse_existing(out: Path, paths: list[Path]) -> None:
@@ -320,10 +332,17 @@ def _file_entries(paths: list[Path]) -> list[dict[str, object]]:
 
 
 def _write_manifest(
-    out: Path, robot: str, *, seed: int, minutes: float, key: str, plan: list[PlannedRecording]
+    out: Path,
+    robot: str,
+    *,
+    seed: int,
+    minutes: float,
+    key: str,
+    plan: list[PlannedRecording],
+    extra: Mapping[str, Any] | None = None,
 ) -> None:
-    """Write ``dataset.json`` (robot, simulator version, seed, minutes, key, plan and the
-    files with their sizes, row counts and hashes), last."""
+    """Write ``dataset.json`` (robot, simulator version, seed, minutes, key, plan, a twin's
+    ``extra`` entries and the files with their sizes, row counts and hashes), last."""
     manifest = {
         "robot": robot,
         "simulator": "dadyn.sim",
@@ -332,6 +351,7 @@ def _write_manifest(
         "minutes": minutes,
         "key": key,
         "recordings": [asdict(p) for p in plan],
+        **dict(extra or {}),
         "files": _file_entries([out / f"{p.recording_id}.parquet" for p in plan]),
     }
     from dadyn.atomic import atomic_write_text
@@ -402,8 +422,11 @@ def default_dataset(
     workers: int = 2,
     settings: SimSettings = DEFAULT_SETTINGS,
     sensor_model: SensorModel = DEFAULT_SENSOR_MODEL,
+    twin: TwinFigures | None = None,
+    splits: SplitMinutes | None = None,
 ) -> list[Recording]:
-    """A robot's default simulated dataset, from the cache or simulated into it on first use.
+    """A robot's default simulated dataset, from the cache or simulated into it on first use
+    (announced, with its size, by a :class:`FirstUseNotice`).
 
     The cache folder is ``<cache_dir>/<robot>-<key>`` (``cache_dir`` defaults to
     :func:`cache_root`), ``key`` = :func:`dataset_key`. A new dataset is simulated into a
@@ -416,7 +439,8 @@ def default_dataset(
     :class:`CacheWarning`. An older cache whose manifest lists no files is read (rebuilt, with
     the warning, when a table fails to read or a recording is missing) and given its file
     hashes (also announced). A folder that passes its check holds the bytes the simulator
-    wrote, so its reading errors are raised, not rebuilt.
+    wrote, so its reading errors are raised, not rebuilt. ``twin`` as in
+    :func:`simulate_dataset`.
 
     Returns
     -------
@@ -425,18 +449,29 @@ def default_dataset(
     """
     root = Path(cache_dir).expanduser() if cache_dir is not None else cache_root()
     key = dataset_key(
-        descriptor, hydro, minutes=minutes, seed=seed, settings=settings, sensor_model=sensor_model
+        descriptor,
+        hydro,
+        minutes=minutes,
+        seed=seed,
+        settings=settings,
+        sensor_model=sensor_model,
+        twin=twin,
+        splits=splits,
     )
     folder = root / f"{descriptor.name}-{key}"
-    plan = dataset_plan(minutes, seed, robot=descriptor.name)
+    plan = dataset_plan(minutes, seed, robot=descriptor.name, splits=splits)
 
     def build(problems: list[str]) -> list[Recording]:
         if problems:
             _warn_rebuild(folder, problems)
-        _build(descriptor, hydro, folder, minutes, seed, workers, settings, sensor_model)
+        _build(
+            descriptor, hydro, folder, minutes, seed, workers, settings, sensor_model,
+            twin=twin, splits=splits,
+        )  # fmt: skip
         return read_recording_folder(folder, descriptor=descriptor)
 
     if not folder.exists():
+        _announce_first_use(descriptor.name, resolve_splits(splits).describe(minutes), folder)
         return build([])
     problems = cache_problems(folder, key)
     if problems:
@@ -453,18 +488,40 @@ def default_dataset(
         ids = sorted(r.recording_id for r in recs)
         if ids != sorted(p.recording_id for p in plan):
             return build([f"it holds recordings {', '.join(ids)}, not the plan's {len(plan)}"])
-        try:
-            _write_manifest(folder, descriptor.name, seed=seed, minutes=minutes, key=key, plan=plan)
-            done = "their hashes were added"
-        except OSError as exc:
-            done = f"their hashes could not be added ({exc.strerror or exc})"
-        warnings.warn(
-            f"simulated-data cache {folder}: {MANIFEST} had no file hashes (written by an "
-            f"older dadyn); the recordings read cleanly and {done}",
-            CacheWarning,
-            stacklevel=2,
-        )
+        extra = {"twin": twin.manifest()} if twin is not None else None
+        _add_hashes(folder, descriptor.name, seed, minutes, key, plan, extra)
     return recs
+
+
+def _announce_first_use(robot: str, size: str, folder: Path) -> None:
+    warnings.warn(
+        f"simulating {robot}'s dataset on first use: {size} into {folder}",
+        FirstUseNotice,
+        stacklevel=3,
+    )
+
+
+def _add_hashes(
+    folder: Path,
+    robot: str,
+    seed: int,
+    minutes: float,
+    key: str,
+    plan: list[PlannedRecording],
+    extra: dict[str, Any] | None,
+) -> None:
+    """Give an older cache's manifest its file hashes, announced by a :class:`CacheWarning`."""
+    try:
+        _write_manifest(folder, robot, seed=seed, minutes=minutes, key=key, plan=plan, extra=extra)
+        done = "their hashes were added"
+    except OSError as exc:
+        done = f"their hashes could not be added ({exc.strerror or exc})"
+    warnings.warn(
+        f"simulated-data cache {folder}: {MANIFEST} had no file hashes (written by an "
+        f"older dadyn); the recordings read cleanly and {done}",
+        CacheWarning,
+        stacklevel=3,
+    )
 
 
 MAX_LISTED = 3
@@ -482,63 +539,6 @@ def _warn_rebuild(folder: Path, problems: list[str]) -> None:
     )
 
 
-def _start_time(pid: int) -> float | None:
-    """When process ``pid`` started (seconds since the epoch, from ``/proc``), or ``None``."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        boot = next(
-            float(line.split()[1])
-            for line in Path("/proc/stat").read_text().splitlines()
-            if line.startswith("btime ")
-        )
-        return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")
-    except (OSError, ValueError, IndexError, StopIteration):
-        return None
-
-
-def _owner_alive(pid: int, written: float) -> bool:
-    """Whether the build process ``pid`` of a folder last written at ``written`` still runs:
-    the pid is live and, where its start time is known, started before that write (else the
-    pid was reused by another process)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        pass
-    started = _start_time(pid)
-    return started is None or started <= written
-
-
-def remove_stale_scratch(root: Path | str) -> list[Path]:
-    """Remove the temporary and discarded folders of builds whose process is dead.
-
-    A build works in ``.<robot>-<key>.tmp-<pid>-<hex>`` (and discards a damaged dataset as
-    ``.stale-``); a build killed by ``kill -9`` leaves its folder behind. One whose pid is no
-    live process, or is a process that started after the folder was last written (a reused
-    pid), is removed; this process's own and other live builds' folders are kept.
-
-    Returns
-    -------
-    list[Path]
-        The removed folders.
-    """
-    removed = []
-    for path in sorted(Path(root).glob(".*")):
-        match = _SCRATCH.match(path.name)
-        if match is None or not path.is_dir():
-            continue
-        pid = int(match["pid"])
-        try:
-            if pid == os.getpid() or _owner_alive(pid, path.stat().st_mtime):
-                continue
-        except FileNotFoundError:
-            continue
-        shutil.rmtree(path, ignore_errors=True)
-        removed.append(path)
-    return removed
-
-
 def _scratch(folder: Path, kind: str) -> Path:
     return folder.parent / f".{folder.name}.{kind}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
 
@@ -552,6 +552,9 @@ def _build(
     workers: int,
     settings: SimSettings,
     sensor_model: SensorModel,
+    *,
+    twin: TwinFigures | None = None,
+    splits: SplitMinutes | None = None,
 ) -> None:
     """Simulate the dataset into a temporary folder and put it in place of ``folder``; a
     ``folder`` that meanwhile passes its check (another process built it) is kept."""
@@ -568,6 +571,8 @@ def _build(
             workers=workers,
             settings=settings,
             sensor_model=sensor_model,
+            twin=twin,
+            splits=splits,
         )
         key = folder.name.rsplit("-", 1)[1]
         if folder.exists() and cache_problems(folder, key) != []:
@@ -584,6 +589,6 @@ def _build(
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def total_minutes(minutes: float) -> float:
+def total_minutes(minutes: float, splits: SplitMinutes | None = None) -> float:
     """Minutes simulated for a dataset with ``minutes`` of training data."""
-    return minutes + VAL_MINUTES + N_TEST * TEST_MINUTES
+    return resolve_splits(splits).total(minutes)

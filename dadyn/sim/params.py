@@ -15,16 +15,17 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, Field, field_validator
 
 from dadyn.data.label_mode import LabelMode
+from dadyn.plugin import CONFIG_RULES
 
 Vec3 = tuple[float, float, float]
 NonNeg = Annotated[float, Field(ge=0)]
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = CONFIG_RULES
 
 
 class HydroParams(_Frozen):

@@ -11,9 +11,11 @@ from pydantic import Field, field_validator, model_validator
 
 from dadyn.data.label_mode import LabelMode
 from dadyn.data.recording import Recording
+from dadyn.errors import DadynError
 from dadyn.plugin import PluginConfig
 from dadyn.robot import Robot, RobotDescriptor
 from dadyn.sim.params import DEFAULT_SETTINGS, HydroParams, SimSettings, odd_median_window
+from dadyn.sim.plan import N_TEST, TEST_MINUTES, VAL_MINUTES, SplitMinutes, split_minutes
 from dadyn.sim.scaling import MAX_SCALE, scaled_descriptor, scaled_hydro
 
 LABEL_PARAMS: tuple[str, ...] = (
@@ -52,6 +54,16 @@ class SimulatedRobotConfig(PluginConfig):
     )
     seed: int = Field(default=0, ge=0, description="simulator seed of the default dataset")
     minutes: float = Field(default=20.0, gt=0, description="minutes of training data")
+    val_minutes: float | None = Field(
+        default=None,
+        gt=0,
+        description=f"minutes of the validation recording (default {VAL_MINUTES:g})",
+    )
+    test_minutes: float | None = Field(
+        default=None,
+        gt=0,
+        description=f"minutes of each of the {N_TEST} test recordings (default {TEST_MINUTES:g})",
+    )
     cache_dir: Path | None = Field(
         default=None,
         description="folder of the simulated-dataset cache (default $DADYN_CACHE_DIR/sim, "
@@ -81,6 +93,10 @@ class SimulatedRobotConfig(PluginConfig):
                 "import --labels"
             )
         return self
+
+    def splits(self) -> SplitMinutes | None:
+        """The validation and test minutes of this robot's dataset (None: the defaults)."""
+        return split_minutes(self.val_minutes, self.test_minutes)
 
     def sim_settings(self) -> SimSettings:
         """The simulator settings of this robot's recordings: the defaults with the label
@@ -130,8 +146,17 @@ class SimulatedRobot(Robot):
             from dadyn.data.io import read_recording_folder
 
             return read_recording_folder(self.config.data_dir, descriptor=self.descriptor())
+        from dadyn.sim.budget import check_dataset_minutes
         from dadyn.sim.dataset import default_dataset
 
+        name = self.descriptor().name
+        check_dataset_minutes(
+            self.config.minutes,
+            self.descriptor().sample_rate,
+            flag=f"robot {name!r}: minutes",
+            budget_flag="the budget",
+            splits=self.config.splits(),
+        )
         return default_dataset(
             self.descriptor(),
             self.hydrodynamics(),
@@ -139,6 +164,7 @@ class SimulatedRobot(Robot):
             minutes=self.config.minutes,
             cache_dir=self.config.cache_dir,
             settings=self.sim_settings(),
+            splits=self.config.splits(),
         )
 
     def sim_settings(self) -> SimSettings:
@@ -192,7 +218,7 @@ def simulated_robot(name: str, params: Mapping[str, Any] | None = None) -> Simul
     try:
         plugin = registry("robots").create(name, params)
     except PluginError as exc:
-        raise ValueError(str(exc)) from None
+        raise DadynError(str(exc)) from None
     if not isinstance(plugin, SimulatedRobot):
-        raise ValueError(f"robot {name!r} is not simulated: it has no hydrodynamic parameters")
+        raise DadynError(f"robot {name!r} is not simulated: it has no hydrodynamic parameters")
     return plugin

@@ -69,6 +69,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+from dadyn.errors import DadynError
 from dadyn.robot import FinSpec, RobotDescriptor
 from dadyn.sim.params import HydroParams
 from dadyn.sim.scenarios import Program
@@ -90,7 +91,7 @@ FROUDE = 0.5
 def check_scale(s: float) -> None:
     """Refuse a scale that is not a finite number in (0, :data:`MAX_SCALE`]."""
     if not (math.isfinite(s) and 0.0 < s <= MAX_SCALE):
-        raise ValueError(f"scale must be a number in (0, {MAX_SCALE:g}], got {s!r}")
+        raise DadynError(f"scale must be a number in (0, {MAX_SCALE:g}], got {s!r}")
 
 
 def scaled_name(name: str, s: float) -> str:
@@ -138,7 +139,7 @@ def scaled_descriptor(descriptor: RobotDescriptor, s: float) -> RobotDescriptor:
     limit = descriptor.sample_rate / MIN_SAMPLES_PER_CYCLE
     if top > limit:
         smallest = (max(f.frequency_range[1] for f in descriptor.fins) / limit) ** 2
-        raise ValueError(
+        raise DadynError(
             f"robot {descriptor.name!r}: scale {s:g} makes its fins beat at up to {top:.3g} Hz, "
             f"more than 1/{MIN_SAMPLES_PER_CYCLE:g} of its {descriptor.sample_rate:g} Hz sample "
             f"rate; use a scale of at least {math.ceil(smallest * 1000) / 1000:g}"

@@ -63,19 +63,47 @@ def _host_port(address: str) -> tuple[str, int]:
     return host, int(port)
 
 
+_HTTP2_HELLO = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + b"\x00\x00\x00\x04\x00\x00\x00\x00\x00"
+"""The HTTP/2 client preface and an empty SETTINGS frame: what a gRPC client opens with."""
+
+
+def _answers_grpc(conn: socket.socket, timeout_s: float) -> bool:
+    """Whether the server on ``conn`` speaks HTTP/2, as a Ray head's GCS (a gRPC server)
+    does: its first frame, within ``timeout_s``, is a SETTINGS frame on stream 0."""
+    conn.settimeout(timeout_s)
+    try:
+        conn.sendall(_HTTP2_HELLO)
+        head = b""
+        while len(head) < 9:
+            chunk = conn.recv(9 - len(head))
+            if not chunk:
+                return False
+            head += chunk
+    except OSError:
+        return False
+    return head[3] == 0x04 and head[5:9] == b"\x00\x00\x00\x00"
+
+
 def check_reachable(address: str, timeout_s: float) -> None:
-    """Refuse, within ``timeout_s`` seconds, a cluster address nothing answers at (Ray itself
-    retries for minutes)."""
+    """Refuse, within about ``2 × timeout_s`` seconds, a cluster address nothing answers at,
+    or where something answers that is no Ray head (no gRPC server): Ray itself retries for
+    half a minute or more, printing its own log lines."""
     host, port = _host_port(address)
     try:
-        with socket.create_connection((host, port), timeout=timeout_s):
-            pass
+        conn = socket.create_connection((host, port), timeout=timeout_s)
     except OSError as exc:
         why = "no answer" if isinstance(exc, TimeoutError) else (exc.strerror or str(exc))
         raise ExecutorError(
             f"cannot reach a Ray cluster at {address} ({why} within {timeout_s:g} s); "
             f"{START_A_CLUSTER}"
         ) from None
+    with conn:
+        if not _answers_grpc(conn, timeout_s):
+            raise ExecutorError(
+                f"{address} accepts connections but is no Ray cluster's head (no gRPC answer "
+                f"within {timeout_s:g} s); give the address `ray start --head` printed "
+                "(HOST:6379 by default), not another service's port"
+            )
 
 
 def _cause(exc: BaseException) -> BaseException:

@@ -82,13 +82,13 @@ def test_plan_refuses_a_bad_grid(data_dirs, kw: dict, message: str) -> None:
          "and -o aligners.<name>.<parameter>=<value> for parameters"),
         (["-o", "seed=3"], "error: -o seed=3: compare sets seed per cell; use --seeds"),
         (["-o", "aligners.mmd.sigma=-1"],
-         "error: aligner 'mmd' with encoder 'cnn': invalid experiment config:\n"
-         "  aligner.params.sigma: Input should be greater than 0 (got -1)"),
+         "error: aligner 'mmd' with encoder 'cnn': invalid experiment config: "
+         "aligner.params.sigma: Input should be greater than 0 (got -1)"),
         (["-o", "aligners.kl.ridge=1"],
          "error: parameters given for aligner 'kl', which is not compared (aligners: mmd, none)"),
         (["-o", "train.lamda_dyn=0"],
-         "error: invalid experiment config:\n"
-         "  train.lamda_dyn: Extra inputs are not permitted (got 0)"),
+         "error: invalid experiment config: train.lamda_dyn: Extra inputs are not permitted "
+         "(got 0)"),
         (["--grid", "train.lamda_align=0,0.5"],
          "error: grid train.lamda_align=0: train.lamda_align: Extra inputs are not permitted "
          "(did you mean 'lambda_align'?)"),
@@ -126,7 +126,8 @@ def test_plan_refuses_a_bad_grid(data_dirs, kw: dict, message: str) -> None:
          "error: ablation 'align' sets train.lambda_align, which the grid sweeps; drop one"),
         (["--max-cells", "0"], "error: --max-cells must be at least 1, got 0"),
         (["--preset", "sweep"],
-         "error: unknown preset 'sweep'; choose from: ablations, aligners, lambda-sweep"),
+         "error: --preset sweep: no such preset; grid presets: ablations, aligners, "
+         "lambda-sweep; experiment presets: paper, recommended"),
     ],
 )  # fmt: skip
 def test_bad_input_is_refused_before_anything_runs(

@@ -20,6 +20,7 @@ from dadyn.data.recording import Recording
 from dadyn.data.validate import validate_recording
 from dadyn.errors import Issue
 from dadyn.sim import dataset as ds
+from dadyn.sim import plan as sim_plan
 from dadyn_microcat import MICROCAT_DESCRIPTOR
 from dadyn_microcat.hydrodynamics import MICROCAT_HYDRO
 from dadyn_ucat import UCAT_DESCRIPTOR
@@ -181,8 +182,7 @@ def test_a_sidecar_for_another_robot_is_refused_naming_both() -> None:
 def test_simulated_recordings_pass_with_no_warning(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, descriptor: object, hydro: object
 ) -> None:
-    monkeypatch.setattr(ds, "VAL_MINUTES", 0.1)
-    monkeypatch.setattr(ds, "TEST_MINUTES", 0.1)
+    monkeypatch.setattr(sim_plan, "DEFAULT_SPLITS", sim_plan.SplitMinutes(val=0.1, test=0.1))
     recs = ds.default_dataset(descriptor, hydro, seed=0, minutes=0.2, cache_dir=tmp_path)  # type: ignore[arg-type]
     assert len(recs) >= 3
     for rec in recs:

@@ -4,7 +4,6 @@ the refusals of an executor that cannot be used, each before any cell runs."""
 from __future__ import annotations
 
 import importlib.util
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -160,15 +159,17 @@ def test_ray_without_ray_installed_says_how_to_install_it(monkeypatch) -> None:
         ("10.0.0.1:port", "--ray-address '10.0.0.1:port' is not HOST:PORT"),
     ],
 )
-def test_an_unreachable_or_malformed_address_is_refused_at_once(address: str, message) -> None:
+def test_an_unreachable_or_malformed_address_is_refused_before_ray_connects(
+    address: str, message: str
+) -> None:
+    """Refused by the executor's own check, within its ``connect_timeout_s`` (how long it
+    takes: ``benchmarks/test_executor_refusals.py``), before Ray's retries start."""
     executor = RayExecutor(RayConfig(address=address, connect_timeout_s=2), workers=2)
-    started = time.perf_counter()
     with pytest.raises(ExecutorError) as err:
         executor.start()
-    assert time.perf_counter() - started < 10
     assert str(err.value).startswith(message)
     if "reach" in message:
-        assert "start one with `ray start --head`" in str(err.value)
+        assert "within 2 s); start one with `ray start --head`" in str(err.value)
     import ray
 
     assert not ray.is_initialized()
@@ -204,12 +205,11 @@ def test_bad_executor_options_are_one_line_before_any_cell_runs(
         "error: --ray-address is an option of --executor ray, not --executor local; "
         "add --executor ray or leave out --ray-address"
     )
-    started = time.perf_counter()
     line = _one_line_error(
         command(data_dirs, out, "--executor", "ray", "--ray-address", "127.0.0.1:1")
     )
-    assert time.perf_counter() - started < 30
     assert line.startswith("error: cannot reach a Ray cluster at 127.0.0.1:1 (")
+    assert "within 5 s); start one with `ray start --head`" in line
     _without_ray(monkeypatch)
     line = _one_line_error(command(data_dirs, out, "--executor", "ray"))
     assert line.endswith("needs Ray, which is not installed: pip install 'dadyn[ray]'")

@@ -99,7 +99,7 @@ def test_a_lab_log_is_read_through_the_importer_and_dead_reckoned(exported, tmp_
     out = tmp_path / "pred.csv"
     model = exported[("AE source head", "onnx")]
     res = _estimate(model, "--input", tmp_path / "lab.csv", "--mapping", tmp_path / "map.toml",
-                    "--out", out)  # fmt: skip
+                    "--out", out, "--robot", "labbot")  # fmt: skip
     assert res.exit_code == 0, res.output
     assert "against the log's labels: vx RMSE" in res.stdout
     found = re.search(r"final position error (\S+) %, mean (\S+) % of (\S+) m", res.stdout)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import shutil
 from pathlib import Path
@@ -10,10 +11,12 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from typer.testing import CliRunner
 
+from dadyn.cli import app
 from dadyn.data.io import read_recording
 from dadyn.export import Estimator, ExportError, NotAnExportError, export_row
-from dadyn.export.metadata import ONNX_OPSET, config_hash, sidecar_of
+from dadyn.export.metadata import ONNX_OPSET, UncheckedExportWarning, config_hash, sidecar_of
 from dadyn.report.saved import load_run
 
 pytestmark = pytest.mark.slow
@@ -122,9 +125,65 @@ def test_edited_metadata_is_refused(exported, tmp_path, fmt) -> None:
         Estimator.load(path)
 
 
+def _vouch(path: Path) -> None:
+    """Make the sidecar vouch for ``path``'s current bytes, as if exported so: the checks
+    after the hash are reached."""
+    side = sidecar_of(path)
+    meta = json.loads(side.read_text())
+    meta["model_sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    side.write_text(json.dumps(meta))
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_the_sidecar_holds_the_model_files_hash(exported, fmt) -> None:
+    path = exported[("AE source head", fmt)]
+    meta = json.loads(sidecar_of(path).read_text())
+    assert meta["model_sha256"] == hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_flipped_bytes_inside_the_model_are_refused(exported, tmp_path, data_dirs, fmt) -> None:
+    """The hostile trial's case: 4000 bytes flipped inside an exported model, its sidecar
+    intact, still loaded and gave vx RMSE 684 m/s."""
+    path = _copy(exported, tmp_path, fmt)
+    data = bytearray(path.read_bytes())
+    middle = len(data) // 2
+    for k in range(middle - 2000, middle + 2000):
+        data[k] ^= 0xFF
+    path.write_bytes(bytes(data))
+    want = hashlib.sha256(bytes(data)).hexdigest()[:12]
+    with pytest.raises(NotAnExportError) as err:
+        Estimator.load(path)
+    assert str(err.value) == (
+        f"{path} is not the file its sidecar {sidecar_of(path).name} vouches for: its SHA-256 "
+        f"is {want}…, the sidecar's model_sha256 "
+        f"{json.loads(sidecar_of(path).read_text())['model_sha256'][:12]}… (the file changed "
+        "after export); export the run again"
+    )
+    out = tmp_path / "p.csv"
+    args = ["estimate", str(path), "--input", str(data_dirs[1] / "test-000.parquet")]
+    res = CliRunner().invoke(app, [*args, "--out", str(out)])
+    assert res.exit_code == 1
+    assert res.stderr == f"error: {err.value}\n"
+    assert not out.exists()
+
+
+def test_a_sidecar_without_a_hash_loads_with_a_warning(exported, tmp_path) -> None:
+    path = _copy(exported, tmp_path)
+    side = sidecar_of(path)
+    meta = json.loads(side.read_text())
+    del meta["model_sha256"]
+    side.write_text(json.dumps(meta))
+    with pytest.warns(UncheckedExportWarning, match="holds no model_sha256"):
+        Estimator.load(path)
+
+
 def test_a_file_that_is_not_an_export_is_refused(exported, tmp_path) -> None:
     path = _copy(exported, tmp_path)
     path.write_bytes(b"not a model")
+    with pytest.raises(NotAnExportError, match="is not the file its sidecar"):
+        Estimator.load(path)
+    _vouch(path)
     with pytest.raises(NotAnExportError, match="is not a dadyn export: not an ONNX model"):
         Estimator.load(path)
     sidecar_of(path).unlink()
@@ -139,6 +198,7 @@ def test_an_onnx_file_without_dadyn_metadata_is_refused(exported, tmp_path) -> N
     proto = onnx.load(str(path))
     del proto.metadata_props[:]
     onnx.save(proto, str(path))
+    _vouch(path)
     with pytest.raises(NotAnExportError, match="the graph holds no metadata"):
         Estimator.load(path)
 

@@ -140,14 +140,18 @@ def test_a_pipe_gets_the_compact_report(lab: Path) -> None:
 
 
 def test_every_format_has_a_command() -> None:
-    from dadyn.importers import FORMATS
+    from dadyn.registry import formats
 
+    names = formats.names()
+    assert {"csv", "parquet", "rosbag", "mcap"} <= set(names)
     res = runner.invoke(app, ["import", "--help"], env=ENV)
     listed = [ln.split()[1] for ln in res.stdout.splitlines() if ln.startswith("│ ")]
-    assert listed[-len(FORMATS) :] == list(FORMATS)
-    for name, fmt in FORMATS.items():
+    assert listed[-len(names) :] == names
+    for name in names:
+        fmt = formats.load(name)
         usage = runner.invoke(app, ["import", name, "--help"], env=ENV)
         assert usage.exit_code == 0 and f"{{{fmt.argument}}}" in usage.stdout
+        assert fmt.help in " ".join(usage.stdout.replace("│", " ").split())
 
 
 def test_import_labels_flag(lab: Path) -> None:

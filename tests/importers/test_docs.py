@@ -22,7 +22,7 @@ def test_the_csv_mapping_is_valid() -> None:
 def test_the_bag_mappings_are_valid() -> None:
     mapping = parse_mapping(BLOCKS[1], source="importing.md", kind="rosbag")
     assert mapping.rosbag is not None and mapping.rosbag.fins is not None
-    assert mapping.outputs("rosbag")["wz"] == "columns.wz"
+    assert mapping.outputs("rosbag")["true_wz"] == "columns.true_wz"
     custom = BLOCKS[1].split("[rosbag.fins]")[0] + BLOCKS[2]
     parsed = parse_mapping(custom, source="importing.md", kind="rosbag")
     assert parsed.rosbag is not None
@@ -30,7 +30,8 @@ def test_the_bag_mappings_are_valid() -> None:
 
 
 def test_the_features_table_parses() -> None:
-    features, issues = _features(tomllib.loads(BLOCKS[-1])["features"], "robot.toml")
+    block = next(b for b in BLOCKS if b.startswith("[features]"))
+    features, issues = _features(tomllib.loads(block)["features"], "robot.toml")
     assert issues == [] and features["fin3_amp"] == "fin1_amp" and features["fin4_amp"] == 0.0
 
 
@@ -58,7 +59,7 @@ def test_the_range_table_states_the_bounds_in_use() -> None:
 
 
 def test_the_truth_and_label_mode_fragments_are_valid() -> None:
-    truth = next(b for b in BLOCKS if "true_vx" in b).strip()
+    truth = next(b for b in BLOCKS if b.startswith("[columns]\ntrue_vx")).strip()
     fused = next(b for b in BLOCKS if 'mode = "fused"' in b)
     with_truth = BLOCKS[0].replace("[columns]", truth, 1)
     mapping = parse_mapping(with_truth, source="md", kind="tabular")

@@ -46,3 +46,17 @@ def data_dirs(tmp_path_factory, toy_recordings) -> tuple[Path, Path]:
             write_recording(r, folder / f"{r.recording_id}.parquet")
         dirs.append(folder)
     return dirs[0], dirs[1]
+
+
+@pytest.fixture(scope="session")
+def similarity_data(toy_recordings, toy_descriptors) -> TransferDataset:
+    """The toy robots under the ``similarity`` scaler (label scales other than 1)."""
+    src, tgt = toy_recordings
+    return build_dataset(
+        src,
+        tgt,
+        scaler=registry("scalers").create("similarity"),
+        source_name="ucat",
+        target_name="microcat",
+        descriptors=toy_descriptors,
+    )

@@ -135,3 +135,17 @@ def test_the_curve_ranks_by_the_chosen_yardstick(tmp_path: Path) -> None:
     assert "rmse_true_vx" in pd.read_csv(tmp_path / "truth" / "curve.csv").columns
     with pytest.raises(DadynError, match="hold no score against the clean"):
         write_curve(curve, tmp_path / "clean", 1, "clean")
+
+
+def test_the_curve_is_ticked_at_the_measured_minutes_in_plain_numbers() -> None:
+    from dadyn.experiment.curve import curve_figure
+
+    minutes = (0, 0.5, 1, 2, 5, 10, 20)
+    summary = pd.DataFrame(
+        {"model": "target-only", "minutes": m, "rmse_vx_mean": 0.02, "rmse_vx_std": 0.001}
+        for m in minutes
+    )
+    fig = curve_figure(summary)
+    fig.canvas.draw()
+    (ax,) = fig.axes
+    assert [t.get_text() for t in ax.get_xticklabels()] == [f"{m:g}" for m in minutes]

@@ -10,6 +10,7 @@ from torch.nn import functional as F
 
 import dadyn.train
 from dadyn.experiment import (
+    ADAPTED,
     AE_TARGET_HEAD,
     BASELINE_ROWS,
     FEW_SHOT_ROWS,
@@ -132,6 +133,7 @@ def test_the_row_lists_are_defined_once() -> None:
         FINE_TUNED,
         AE_TARGET_HEAD,
         JOINT_UP_WEIGHTED,
+        ADAPTED,
     ]
 
 

@@ -47,7 +47,10 @@ def test_run_writes_the_run_folder(data_dirs, tmp_path: Path) -> None:
 
     again = runner.invoke(app, _args(data_dirs, out))
     assert again.exit_code == 1
-    assert again.stderr.strip() == f"error: {out} already holds results; pass --force to overwrite"
+    assert again.stderr.strip() == (
+        f"error: {out} already holds the results of this configuration; --out NEW_FOLDER "
+        "keeps them and writes elsewhere, --force retrains and overwrites them"
+    )
 
 
 def test_bad_plugin_params_are_located(data_dirs, tmp_path: Path) -> None:
@@ -78,8 +81,8 @@ def test_config_file_and_bad_keys(data_dirs, tmp_path: Path) -> None:
     res = runner.invoke(app, [*_args(data_dirs, tmp_path / "r"), "--config", str(cfg)])
     assert res.exit_code == 1
     assert res.stderr.strip() == (
-        "error: invalid experiment config:\n"
-        "  train.lamda_dyn: Extra inputs are not permitted (did you mean 'lambda_dyn'?)"
+        "error: invalid experiment config: "
+        "train.lamda_dyn: Extra inputs are not permitted (did you mean 'lambda_dyn'?)"
     )
     bad = tmp_path / "exp.yaml"
     bad.write_text("train: [1, 2\n")

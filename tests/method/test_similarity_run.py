@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dadyn.data.dataset import build_dataset
 from dadyn.experiment import (
     AE_SOURCE_HEAD,
     SOURCE_ONLY,
@@ -27,19 +26,6 @@ COMBOS = [
     ("transformer", "kl", "linear"),
     ("cnn", "none", "knn"),
 ]
-
-
-@pytest.fixture(scope="module")
-def similarity_data(toy_recordings, toy_descriptors):
-    src, tgt = toy_recordings
-    return build_dataset(
-        src,
-        tgt,
-        scaler=registry("scalers").create("similarity"),
-        source_name="ucat",
-        target_name="microcat",
-        descriptors=toy_descriptors,
-    )
 
 
 def test_every_encoder_aligner_and_probe_runs_with_similarity(similarity_data) -> None:

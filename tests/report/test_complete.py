@@ -79,4 +79,7 @@ def test_ctrl_c_while_writing_leaves_an_unfinished_folder_a_rerun_rewrites(
     assert is_complete(out)
     res = runner.invoke(app, args)
     assert res.exit_code == 1
-    assert res.stderr == f"error: {out} already holds results; pass --force to overwrite\n"
+    assert res.stderr == (
+        f"error: {out} already holds the results of this configuration; --out NEW_FOLDER "
+        "keeps them and writes elsewhere, --force retrains and overwrites them\n"
+    )

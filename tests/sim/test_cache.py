@@ -25,16 +25,17 @@ from dadyn import atomic
 from dadyn.data.recording import Recording
 from dadyn.data.validate import RecordingError
 from dadyn.sim import dataset as ds
+from dadyn.sim import plan as sim_plan
 
 from .helpers import ROBOTS
 
 BUILD = """
 import sys
-from dadyn.sim import dataset as ds
+from dadyn.sim import dataset as ds, plan
 from dadyn_microcat import MICROCAT_DESCRIPTOR
 from dadyn_microcat.hydrodynamics import MICROCAT_HYDRO
 
-ds.VAL_MINUTES = ds.TEST_MINUTES = 2.0
+plan.DEFAULT_SPLITS = plan.SplitMinutes(val=2.0, test=2.0)
 ds.default_dataset(MICROCAT_DESCRIPTOR, MICROCAT_HYDRO, seed=0, minutes=10.0, cache_dir=sys.argv[1])
 """
 """A first use of the cache building a dataset of 18 simulated minutes on 2 workers."""
@@ -96,8 +97,7 @@ Built = tuple[Path, dict[str, pd.DataFrame], list[dict[str, Any]]]
 def built(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Built:
     """A cached dataset of a few seconds per recording, its tables by recording id and its
     manifest's file list."""
-    monkeypatch.setattr(ds, "VAL_MINUTES", 0.1)
-    monkeypatch.setattr(ds, "TEST_MINUTES", 0.1)
+    monkeypatch.setattr(sim_plan, "DEFAULT_SPLITS", sim_plan.SplitMinutes(val=0.1, test=0.1))
     recs = _load(tmp_path / "cache")
     (folder,) = (tmp_path / "cache").iterdir()
     return folder, {r.recording_id: r.table for r in recs}, _manifest(folder)["files"]
@@ -278,8 +278,7 @@ def test_stale_scratch_folders_of_dead_builds_are_removed(tmp_path: Path) -> Non
 def test_a_build_removes_stale_scratch_folders(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(ds, "VAL_MINUTES", 0.1)
-    monkeypatch.setattr(ds, "TEST_MINUTES", 0.1)
+    monkeypatch.setattr(sim_plan, "DEFAULT_SPLITS", sim_plan.SplitMinutes(val=0.1, test=0.1))
     stale = tmp_path / f".microcat-0123456789abcdef.tmp-{_dead_pid()}-0a1b2c3d"
     stale.mkdir()
     _load(tmp_path)

@@ -78,15 +78,15 @@ def test_simulate_scaled_copy(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
         (
             "scale=5",
             [
-                "error: invalid parameters for robots plugin 'ucat':",
-                "  robot.params.scale: Input should be less than or equal to 3 (got 5)",
+                "error: invalid parameters for robots plugin 'ucat': "
+                "robot.params.scale: Input should be less than or equal to 3 (got 5)",
             ],
         ),
         (
             "fins=2",
             [
-                "error: invalid parameters for robots plugin 'ucat':",
-                "  robot.params.fins: Extra inputs are not permitted (got 2)",
+                "error: invalid parameters for robots plugin 'ucat': "
+                "robot.params.fins: Extra inputs are not permitted (got 2)",
             ],
         ),
         (

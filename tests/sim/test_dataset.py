@@ -9,6 +9,7 @@ import pytest
 
 from dadyn.data.io import read_recording_folder
 from dadyn.sim import dataset as ds
+from dadyn.sim import plan as sim_plan
 
 from .helpers import ROBOTS
 
@@ -18,8 +19,7 @@ MICRO = ROBOTS["microcat"]
 @pytest.fixture
 def short(monkeypatch: pytest.MonkeyPatch) -> None:
     """Validation and test recordings of a few seconds, so datasets build in a moment."""
-    monkeypatch.setattr(ds, "VAL_MINUTES", 0.1)
-    monkeypatch.setattr(ds, "TEST_MINUTES", 0.1)
+    monkeypatch.setattr(sim_plan, "DEFAULT_SPLITS", sim_plan.SplitMinutes(val=0.1, test=0.1))
 
 
 def test_plan() -> None:

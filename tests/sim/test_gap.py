@@ -60,12 +60,11 @@ def test_a_simulated_robot_plugin_gives_its_cached_recordings(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The plugin path: ``MicroCat.recordings()`` → ``default_dataset`` in its ``cache_dir``."""
-    from dadyn.sim import dataset as ds
     from dadyn_microcat import MicroCat
 
-    monkeypatch.setattr(ds, "VAL_MINUTES", 0.1)
-    monkeypatch.setattr(ds, "TEST_MINUTES", 0.1)
-    robot = MicroCat(MicroCat.Config(minutes=0.1, seed=4, cache_dir=tmp_path))
+    robot = MicroCat(
+        MicroCat.Config(minutes=0.1, val_minutes=0.1, test_minutes=0.1, seed=4, cache_dir=tmp_path)
+    )
     recs = robot.recordings()
     assert sorted(r.meta.split for r in recs) == ["test", "test", "test", "train", "val"]
     assert all(r.meta.provenance["simulator"] == "dadyn.sim" for r in recs)

@@ -172,8 +172,7 @@ def test_real_logs_are_not_rescaled(tmp_path: Path) -> None:
         registry("robots").validate_params(
             "microcat", {"scale": 0.5, "data_dir": str(tmp_path)}, loc="target"
         )
-    lines = str(err.value).splitlines()
-    assert lines[1].strip() == (
+    assert str(err.value).partition(": ")[2] == (
         f"target.params: scale=0.5 with data_dir={str(tmp_path)!r}: a real robot's logs cannot "
         "be rescaled; drop scale, or data_dir to simulate the scaled copy"
     )

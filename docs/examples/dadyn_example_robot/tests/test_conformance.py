@@ -1,6 +1,6 @@
 """SeaBee's and the moments aligner's own tests, as a plugin author writes them.
 
-Run with ``pytest tests`` once the package is installed (``pip install -e .``): the plugins are
+Run with ``pytest tests`` once the package is installed (``pip install .``): the plugins are
 found through the entry points in ``pyproject.toml``, exactly as dadyn finds them.
 """
 

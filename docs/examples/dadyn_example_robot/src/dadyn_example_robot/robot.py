@@ -12,6 +12,7 @@ from dadyn.plugin import PluginConfig
 from dadyn.robot import (
     CameraSpec,
     ImuSpec,
+    MissingRobotParameter,
     PressureSpec,
     Robot,
     RobotDescriptor,
@@ -71,7 +72,9 @@ class SeaBeeConfig(PluginConfig):
 
 
 class SeaBee(Robot):
-    """SeaBee reads its canonical recordings (from ``dadyn import``) from ``data_dir``."""
+    """SeaBee reads its canonical recordings (from ``dadyn import``) from ``data_dir``; without
+    one, :class:`~dadyn.robot.MissingRobotParameter` lets dadyn name the key to set
+    (``source.params.data_dir`` or ``target.params.data_dir``)."""
 
     name = "seabee"
     Config = SeaBeeConfig
@@ -84,9 +87,7 @@ class SeaBee(Robot):
 
     def recordings(self) -> list[Recording]:
         if self.config.data_dir is None:
-            raise ValueError(
-                "robot 'seabee' reads its recordings from a folder: set robot.params.data_dir"
-            )
+            raise MissingRobotParameter("seabee", "data_dir", "reads its recordings from a folder")
         from dadyn.data.io import read_recording_folder
 
         return read_recording_folder(self.config.data_dir, descriptor=SEABEE)
