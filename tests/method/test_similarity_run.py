@@ -25,6 +25,7 @@ COMBOS = [
     ("lstm", "coral", "mlp"),
     ("transformer", "kl", "linear"),
     ("cnn", "none", "knn"),
+    ("deepvl", "mmd", "mlp"),
 ]
 
 
