@@ -43,6 +43,7 @@ from dadyn.execution import DEFAULT_EXECUTOR, Executor, Tally, create_executor
 from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
 from dadyn.integrity import COMPLETE_FILE, marker_problem, warn_changed
 from dadyn.progress import NullReporter, Reporter
+from dadyn.report.manifest import plugins_changed, plugins_used
 from dadyn.report.run_folder import RESULT_FILES, write_run
 
 CellStatus = Literal["skipped", "ran", "rerun", "failed"]
@@ -95,7 +96,13 @@ def finished_problem(out: Path, cell: Cell) -> str | None:
         return f"{manifest_file} cannot be read"
     if not isinstance(manifest, dict) or manifest.get("config") != cell.config_json():
         return f"{manifest_file} holds another config"
-    return None
+    return _plugins_problem(manifest, cell)
+
+
+def _plugins_problem(manifest: dict[str, Any], cell: Cell) -> str | None:
+    """Why the cell's plugins are not those it ran with (another version or module), or
+    None: the cell's fingerprint is its config and its plugins."""
+    return plugins_changed(manifest.get("plugins"), plugins_used(cell.config_json()))
 
 
 def is_finished(out: Path, cell: Cell) -> bool:
@@ -295,6 +302,17 @@ def run_compare(
     return _analyse(out, list(cells), status, errors, ref, reporter, score_against)
 
 
+def _plugins_changed(folder: Path, cell: Cell) -> str | None:
+    """:func:`_plugins_problem` of a complete cell whose manifest holds its config."""
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    if not isinstance(manifest, dict) or manifest.get("config") != cell.config_json():
+        return None
+    return _plugins_problem(manifest, cell)
+
+
 def _plan_status(out: Path, cells: Sequence[Cell]) -> tuple[dict[str, CellStatus], list[Cell]]:
     """Each cell's status before any runs (skipped when finished, else ran or rerun) and the
     cells to run; a finished cell whose files changed or vanished (not one whose config
@@ -306,7 +324,7 @@ def _plan_status(out: Path, cells: Sequence[Cell]) -> tuple[dict[str, CellStatus
         if finished_problem(out, cell) is None:
             status[cell.key] = "skipped"
             continue
-        changed = _files_problem(out, cell)
+        changed = _files_problem(out, cell) or _plugins_changed(folder, cell)
         if changed is not None and (folder / COMPLETE_FILE).is_file():
             warn_changed(cell.key, changed)
         todo.append(cell)

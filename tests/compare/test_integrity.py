@@ -137,3 +137,26 @@ def test_a_cell_that_keeps_vanishing_is_reported_failed(
     assert {c["key"]: c["status"] for c in payload["cells"]}[VICTIM] == "failed"
     table = pd.read_csv(out / "compare.csv")
     assert set(table["aligner"]) == {"mmd", "none"}
+
+
+def test_a_cell_made_with_another_plugin_version_is_rerun_with_a_line(
+    compared, data_dirs, tmp_path: Path
+) -> None:
+    """A cell's fingerprint is its config and its plugins: after a plugin upgrade the cell
+    runs again, and says why."""
+    out = _copy(compared, tmp_path)
+    folder = out / "cells" / VICTIM
+    manifest = json.loads((folder / "manifest.json").read_text())
+    installed = manifest["plugins"]["aligner"]["version"]
+    manifest["plugins"]["aligner"]["version"] = "0.0.1"
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+    write_marker(folder, unhashed=RENDERED)
+    res = _compare(data_dirs, out)
+    assert res.exit_code == 0, res.output
+    assert res.stderr.strip().splitlines() == [
+        f"warning: cell {VICTIM} runs again: the plugins changed since it ran: aligner none "
+        f"0.0.1 → {installed}"
+    ]
+    assert "cells: 0 run, 1 rerun (config changed or incomplete), 3 skipped" in res.stdout
+    rerun = json.loads((folder / "manifest.json").read_text())
+    assert rerun["plugins"]["aligner"]["version"] == installed
