@@ -127,7 +127,7 @@ _LEGACY_SCALERS: dict[tuple[object, object], dict[str, Any]] = {
 }
 
 
-_GROUPS = {
+COMPONENT_GROUPS: dict[str, str] = {
     "source": "robots",
     "target": "robots",
     "encoder": "encoders",
@@ -136,13 +136,14 @@ _GROUPS = {
     "probe": "probes",
     "scaler": "scalers",
 }
+"""Each component of the config and the plugin group it names."""
 _SHARED_GROUP = {"baseline_encoder"}
 """Components whose unknown-plugin error is prefixed with their key: they share a group with
 a component the user names more often (``encoder``)."""
 
 
 def _validate(key: str, comp: Component) -> Any:
-    group = _GROUPS[key]
+    group = COMPONENT_GROUPS[key]
     if group == "robots":
         return validate_robot_params(comp.name, comp.params, loc=key)
     try:
@@ -168,7 +169,7 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
     """
     resolved: dict[str, Component] = {}
     errors: list[str] = []
-    for key in _GROUPS:
+    for key in COMPONENT_GROUPS:
         comp: Component = getattr(config, key)
         try:
             cfg = _validate(key, comp)

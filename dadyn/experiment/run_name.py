@@ -17,7 +17,12 @@ import re
 from collections.abc import Iterator, Mapping
 from typing import Any
 
-from dadyn.experiment.config import Component, ExperimentConfig, resolve_config
+from dadyn.experiment.config import (
+    COMPONENT_GROUPS,
+    Component,
+    ExperimentConfig,
+    resolve_config,
+)
 
 __all__ = ["config_differences", "default_run_name"]
 
@@ -32,9 +37,7 @@ MAX_SUFFIX = 80
 
 _SAFE = re.compile(r"[A-Za-z0-9._+-]+")
 
-_COMPONENTS = tuple(
-    key for key, field in ExperimentConfig.model_fields.items() if field.annotation is Component
-)
+_COMPONENTS = tuple(COMPONENT_GROUPS)
 
 
 def _leaves(data: Mapping[str, Any], prefix: str = "") -> Iterator[tuple[str, Any]]:

@@ -40,18 +40,6 @@ def versions() -> dict[str, str | None]:
     return out
 
 
-COMPONENTS: dict[str, str] = {
-    "source": "robots",
-    "target": "robots",
-    "encoder": "encoders",
-    "baseline_encoder": "encoders",
-    "aligner": "aligners",
-    "probe": "probes",
-    "scaler": "scalers",
-}
-"""The config's components and the plugin group each names."""
-
-
 def _plugin(kind: str, name: str) -> dict[str, str | None]:
     from dadyn.registry import registry
 
@@ -72,9 +60,11 @@ def plugins_used(config: dict[str, Any]) -> dict[str, dict[str, str | None]]:
     its distribution and version: ``{"aligner": {"name": "mmd", "target":
     "dadyn_aligners.mmd:MmdAligner", "distribution": "dadyn", "version": "0.1.0"}, ...}``, the
     row sets as ``rows:<set>``. A robot folder names no plugin (``target`` None)."""
+    from dadyn.experiment.config import COMPONENT_GROUPS
+
     out = {
         key: _plugin(kind, str(config[key]["name"]))
-        for key, kind in COMPONENTS.items()
+        for key, kind in COMPONENT_GROUPS.items()
         if isinstance(config.get(key), dict)
     }
     for name in str(config.get("rows", "")).split(","):
