@@ -4,6 +4,9 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.dadyn-installed
+# pytest-xdist: one worker a core; each group of tests that shares a trained fixture or a
+# module (tests/conftest.py) runs on one worker, the docs tier's pages spread over all.
+XDIST ?= -n auto --dist loadgroup
 
 .PHONY: install run test test-fast test-docs lint format bench
 
@@ -23,17 +26,18 @@ run: install
 test: install
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q $(XDIST)
 
 # The edit loop: everything but the tests marked slow (end-to-end runs, process pools,
 # Monte-Carlo checks). CI runs `make test`, which runs them all.
 test-fast: install
-	$(BIN)/pytest -q -m "not slow"
+	$(BIN)/pytest -q -m "not slow" $(XDIST)
 
 # The docs tier alone: every bash, python and console block of README.md and docs/*.md, run
-# at tiny scale in a scratch folder (tests/docs); `make test` runs it too.
+# at tiny scale in a scratch folder (tests/docs), a page a worker at a time; -rA prints
+# each page's tally of blocks run and skipped. `make test` runs it too.
 test-docs: install
-	$(BIN)/pytest -q -m docs -s
+	$(BIN)/pytest -q -m docs $(XDIST) -rA
 
 lint: install
 	$(BIN)/ruff check .

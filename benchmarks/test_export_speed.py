@@ -34,11 +34,12 @@ def _row(data: TransferDataset) -> RebuiltRow:
     encoder = build_autoencoder(config, data)[0].encoder.eval()
     names = data.target.feature_names
     columns = input_columns(names)
-    scaler = data.target.scaler
+    scaling = data.target.scaling
     rng = np.random.default_rng(0)
     d = encoder.latent_dim
     head = probe_head(np.zeros(d), np.ones(d), rng.normal(size=(3, d)), np.zeros(3), np.ones(3))
-    model = RawWindowModel(RawFeatures(columns, names, scaler.mean_, scaler.scale_), encoder, head)
+    features = RawFeatures(columns, names, scaling.offset, scaling.scale)
+    model = RawWindowModel(features, torch.nn.Sequential(encoder, head))
     cfg = config.model_dump(mode="json")
     return RebuiltRow(model.eval(), "bench", config, cfg, data, columns, 50.0, "cnn")
 

@@ -32,6 +32,7 @@ from torch import nn
 
 from dadyn.atomic import atomic_write_bytes, atomic_write_text
 from dadyn.errors import DadynError
+from dadyn.run_folder import RunFolder
 
 __all__ = [
     "CHECKPOINT_DIR",
@@ -47,8 +48,8 @@ __all__ = [
     "remove_checkpoints",
 ]
 
-CHECKPOINT_DIR = "checkpoints"
-"""The checkpoint folder's name in a run folder."""
+CHECKPOINT_DIR = RunFolder.CHECKPOINTS
+"""The checkpoint folder's name in a run folder (:class:`~dadyn.run_folder.RunFolder`'s)."""
 
 RUN_FILE = "run.json"
 """The file of a checkpoint folder naming the config and data its checkpoints belong to."""

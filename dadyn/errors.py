@@ -21,6 +21,7 @@ from pydantic import BaseModel, ValidationError
 
 __all__ = [
     "DadynError",
+    "ExportError",
     "Issue",
     "Notice",
     "format_loc",
@@ -100,6 +101,10 @@ class DadynError(ValueError):
 
     def __reduce__(self) -> tuple[type[Self], tuple[tuple[Issue, ...] | str]]:
         return type(self), (self.issues or str(self),)
+
+
+class ExportError(DadynError):
+    """A row, model part or plugin that cannot be exported (which part, and why)."""
 
 
 def _models_in(annotation: Any) -> list[type[BaseModel]]:

@@ -1,11 +1,11 @@
 """What a folder's completion marker vouches for, and the check that it still holds.
 
 A run folder, and each cell of ``dadyn compare`` and ``dadyn curve``, ends with
-:data:`COMPLETE_FILE`: the files written, and the SHA-256 of each one its results are read
-back from. A reader that would reuse the folder (a rerun skipping a finished cell, the tables
-gathered after the last cell) calls :func:`marker_problem` first: a file edited, truncated or
-removed since it was written makes the folder unfinished, and it is written again rather than
-read.
+:data:`COMPLETE_FILE` (``RunFolder.COMPLETE``, :mod:`dadyn.run_folder`): the files written,
+and the SHA-256 of each one its results are read back from. A reader that would reuse the
+folder (a rerun skipping a finished cell, the tables gathered after the last cell) calls
+:func:`marker_problem` first: a file edited, truncated, made unreadable or removed since it
+was written makes the folder unfinished, and it is written again rather than read.
 """
 
 from __future__ import annotations
@@ -72,7 +72,8 @@ def write_marker(folder: Path, unhashed: Iterable[str] = ()) -> Path:
 
 def marker_problem(folder: Path, required: Iterable[str] = ()) -> str | None:
     """Why ``folder`` is not a complete folder whose files are those its marker vouches for
-    (``required`` among them), in words; None when it is."""
+    (``required`` among them), each there, readable and unchanged, in words; None when it
+    is."""
     if not folder.is_dir():
         return f"{folder} is missing"
     marker = folder / COMPLETE_FILE
@@ -91,7 +92,11 @@ def marker_problem(folder: Path, required: Iterable[str] = ()) -> str | None:
         path = folder / str(name)
         if not path.is_file():
             return f"{path} is missing"
-        if sha256_file(path) != digest:
+        try:
+            changed = sha256_file(path) != digest
+        except OSError as exc:
+            return f"{path} cannot be read ({exc.strerror or exc})"
+        if changed:
             return f"{path} changed since it was written"
     return None
 

@@ -9,12 +9,12 @@ over the same model (``benchmarks/test_method_speed.py``).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import torch
-from pydantic import BaseModel, Field
 from torch import nn
 from torch.nn import functional as F
 
@@ -24,25 +24,8 @@ from dadyn.data.windows import WindowSet
 from dadyn.errors import DadynError
 from dadyn.models.aligner import Aligner
 from dadyn.models.autoencoder import Autoencoder
-from dadyn.plugin import CONFIG_RULES
 from dadyn.progress import NullReporter, Reporter
-
-
-class TrainConfig(BaseModel):
-    """Optimisation settings (the paper's by default)."""
-
-    model_config = CONFIG_RULES
-
-    epochs: int = Field(default=50, gt=0)
-    batch_size: int = Field(default=256, gt=1)
-    lr: float = Field(default=1e-3, gt=0)
-    lambda_dyn: float = Field(default=0.5, ge=0, description="weight of L_dyn")
-    lambda_align: float = Field(default=0.5, ge=0, description="weight of L_align")
-    detach_dyn_target: bool = Field(
-        default=True,
-        description="stop the gradient through z_{t+1} in L_dyn, so the latent cannot "
-        "shrink towards a trivially predictable point",
-    )
+from dadyn.train_config import TrainConfig
 
 
 class TrainingDivergedError(DadynError, RuntimeError):
@@ -116,6 +99,16 @@ def _start(
     return done
 
 
+def _per_set(pooled: torch.Tensor, bounds: torch.Tensor) -> list[torch.Tensor]:
+    """Indices into window sets laid end to end (``bounds``: where each set ends) as each
+    set's own indices, in the order drawn."""
+    if len(bounds) == 1:
+        return [pooled]
+    owner = torch.bucketize(pooled, bounds[:-1], right=True)
+    starts = torch.cat([bounds.new_zeros(1), bounds[:-1]])
+    return [pooled[owner == k] - starts[k] for k in range(len(bounds))]
+
+
 def _cycled_permutation(n: int, total: int, gen: torch.Generator) -> torch.Tensor:
     reps = math.ceil(total / n)
     return torch.cat([torch.randperm(n, generator=gen) for _ in range(reps)])[:total]
@@ -137,23 +130,35 @@ def autoencoder_losses(
     x: torch.Tensor,
     x_next: torch.Tensor,
     a: torch.Tensor,
-    n_source: int,
+    n_source: int | Sequence[int],
     config: TrainConfig,
     progress: float = 0.0,
 ) -> LossTerms:
     """``L_recon``, ``L_dyn``, ``L_align`` and ``L_recon + λ_dyn·L_dyn + λ_align·L_align``.
 
-    The first ``n_source`` rows of the batch (``x``, ``x_next``, ``a``) are the source
-    robot's, the rest the target's. ``L_recon`` is the mean over the two robots of each
-    robot's reconstruction MSE through its own decoder; ``L_dyn`` compares the dynamics
-    head's ẑ_{t+1} with the encoded ``x_next`` (without gradient when
-    ``config.detach_dyn_target``); ``progress`` ∈ [0, 1] goes to the aligner.
+    The first rows of the batch (``x``, ``x_next``, ``a``) are the source robots', the rest
+    the target's: ``n_source`` counts them, one number for one source robot, or one per source
+    robot in batch order. Source robot k is decoded by decoder 0 (k = 0) or k + 1, the target
+    by decoder 1 (the domains of :class:`~dadyn.data.dataset.TransferDataset`). ``L_recon``
+    is the mean over the batch's robots of each robot's reconstruction MSE through its own
+    decoder; ``L_dyn`` compares the dynamics head's ẑ_{t+1} with the encoded ``x_next``
+    (without gradient when ``config.detach_dyn_target``); ``L_align`` is the aligner's
+    divergence between the pooled sources' latents and the target's, and ``progress``
+    ∈ [0, 1] goes to it.
     """
     z = model.encoder(x)
-    n = n_source
-    recon = 0.5 * (
-        F.mse_loss(model.decoders[0](z[:n]), x[:n]) + F.mse_loss(model.decoders[1](z[n:]), x[n:])
-    )
+    counts = [n_source] if isinstance(n_source, int) else list(n_source)
+    n = sum(counts)
+    counts.append(len(x) - n)
+    decoders = [0, *range(2, len(counts)), 1]
+    ends = np.cumsum(counts).tolist()
+    recon = torch.stack(
+        [
+            F.mse_loss(model.decoders[k](z[end - c : end]), x[end - c : end])
+            for k, c, end in zip(decoders, counts, ends, strict=True)
+            if c > 0
+        ]
+    ).mean()
     if config.detach_dyn_target:
         with torch.no_grad():
             z_next = model.encoder(x_next)
@@ -168,7 +173,7 @@ def autoencoder_losses(
 def train_autoencoder(
     model: Autoencoder,
     aligner: Aligner,
-    source: WindowSet,
+    source: WindowSet | Sequence[WindowSet],
     target: WindowSet,
     config: TrainConfig,
     *,
@@ -177,12 +182,14 @@ def train_autoencoder(
     stage: str = "autoencoder",
     checkpoint: StageCheckpoint | None = None,
 ) -> History:
-    """Minimise ``L_recon + λ_dyn·L_dyn + λ_align·L_align`` over both robots' windows.
+    """Minimise ``L_recon + λ_dyn·L_dyn + λ_align·L_align`` over the robots' windows.
 
-    Every batch holds half source and half target windows; an epoch is one pass over the
-    larger robot's windows (the smaller one is cycled). The loss terms are
-    those of :func:`autoencoder_losses`. With a ``checkpoint`` the stage is saved after every
-    epoch and resumes from it (a finished stage is loaded, not trained).
+    ``source`` is one source robot's windows, or one set per source robot (in the order of
+    their decoders, :func:`autoencoder_losses`), whose windows are pooled. Every batch holds
+    half source and half target windows; an epoch is one pass over the larger side's windows
+    (the smaller one is cycled). The loss terms are those of :func:`autoencoder_losses`. With
+    a ``checkpoint`` the stage is saved after every epoch and resumes from it (a finished
+    stage is loaded, not trained).
     """
     reporter = reporter or NullReporter()
     gen = torch.Generator().manual_seed(seed)
@@ -191,9 +198,12 @@ def train_autoencoder(
     if aligner_params:
         groups.append({"params": aligner_params, "lr": config.lr * aligner.lr_scale})
     opt = make_adam(groups, config.lr)
-    batches = PairedBatches([source, target])
+    sources = [source] if isinstance(source, WindowSet) else list(source)
+    batches = PairedBatches([*sources, target])
     half = config.batch_size // 2
-    steps = math.ceil(max(len(source), len(target)) / half)
+    n_source = sum(len(s) for s in sources)
+    bounds = torch.tensor([len(s) for s in sources]).cumsum(0)
+    steps = math.ceil(max(n_source, len(target)) / half)
     total = config.epochs * steps
     history = History()
     saved = _resume(
@@ -203,7 +213,7 @@ def train_autoencoder(
     model.train()
     aligner.train()
     for epoch in range(first, config.epochs):
-        perm_s = _cycled_permutation(len(source), steps * half, gen)
+        perm_s = _cycled_permutation(n_source, steps * half, gen)
         perm_t = _cycled_permutation(len(target), steps * half, gen)
         sums = {"recon": 0.0, "dyn": 0.0, "align": 0.0, "total": 0.0}
         for step in range(steps):
@@ -211,9 +221,11 @@ def train_autoencoder(
                 perm_s[step * half : (step + 1) * half],
                 perm_t[step * half : (step + 1) * half],
             )
-            x, x_next, a = batches.gather([i_s, i_t])
+            per_source = _per_set(i_s, bounds)
+            x, x_next, a = batches.gather([*per_source, i_t])
             progress = (epoch * steps + step) / max(total - 1, 1)
-            terms = autoencoder_losses(model, aligner, x, x_next, a, len(i_s), config, progress)
+            counts = len(i_s) if len(sources) == 1 else [len(i) for i in per_source]
+            terms = autoencoder_losses(model, aligner, x, x_next, a, counts, config, progress)
             for name, term in (("L_recon", terms.recon), ("L_dyn", terms.dyn)):
                 _check(name, term, stage, epoch, step)
             _check("L_align", terms.align, stage, epoch, step)

@@ -1,9 +1,11 @@
-"""Shared fixtures: fake installed distributions with entry points."""
+"""Shared fixtures (fake installed distributions with entry points) and the grouping of tests
+for ``pytest -n`` (pytest-xdist with ``--dist loadgroup``)."""
 
 from __future__ import annotations
 
 import sys
 import textwrap
+import types
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -12,6 +14,37 @@ import pytest
 from dadyn import registry as reg
 
 FakeDist = Callable[..., Path]
+
+SHARED_RUNS = ("toy_results", "run_dir", "compared")
+"""Session- and package-scoped fixtures that train models: the tests using one of them run on
+one xdist worker, so that it is made once and not once per worker."""
+
+
+def _xdist_group(item: pytest.Item) -> str | None:
+    """The xdist group of ``item``: its shared run's, ``ray`` for a module that imports Ray
+    (two local Ray instances at once would contend for the same cores), else its module (its
+    module-scoped fixtures are made once); ``None`` for a docs page, each page on its own."""
+    if item.get_closest_marker("docs") is not None:
+        return None
+    shared = [name for name in SHARED_RUNS if name in getattr(item, "fixturenames", ())]
+    if shared:
+        return shared[0]
+    module = getattr(item, "module", None)
+    if module is None:
+        return None
+    if isinstance(getattr(module, "ray", None), types.ModuleType):
+        return "ray"
+    return module.__name__
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark each test with its :func:`_xdist_group` (used by ``--dist loadgroup``)."""
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        group = _xdist_group(item)
+        if group is not None and item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(group))
 
 
 @pytest.fixture

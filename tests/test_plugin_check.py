@@ -25,6 +25,7 @@ def _broken_line(name: str, module: str, why: str) -> str:
     )
 
 
+@pytest.mark.slow
 def test_a_plugin_that_exits_or_crashes_fails_in_its_row_and_the_rest_are_checked(
     fake_dist,
 ) -> None:
@@ -46,6 +47,7 @@ def test_a_plugin_that_exits_or_crashes_fails_in_its_row_and_the_rest_are_checke
         assert ("broken" in row) == name.startswith("aa"), row
 
 
+@pytest.mark.slow
 def test_a_plugin_that_hangs_is_stopped_after_the_timeout(fake_dist) -> None:
     fake_dist("hostile-plugins", {"dadyn.robots": {"aahangs": "doctor_hangs:Robot"}},
               {"doctor_hangs": HANGS})  # fmt: skip

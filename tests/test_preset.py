@@ -33,12 +33,18 @@ def test_flags_and_overrides_apply_over_the_preset() -> None:
     recommended = experiment_config(None, {}, preset="recommended")
     assert recommended.scaler.name == "similarity"
     assert recommended.scaler.params["standardise"] == "per-robot"
-    assert recommended.head.wz_from == "gyro"
+    assert recommended.head.wz_from == "gyro-residual"
+    assert recommended.source.params["labels"] == recommended.target.params["labels"] == "fused"
+    assert recommended.encoder.params["last_sample"] is True
+    assert recommended.baseline_encoder.params["last_sample"] is True
     zscore = experiment_config(None, {"scaler.name": "zscore"}, preset="recommended")
     assert zscore.scaler.name == "zscore" and zscore.scaler.params == {}
-    assert zscore.head.wz_from == "gyro"
+    assert zscore.head.wz_from == "gyro-residual"
     model = experiment_config(None, {}, ["head.wz_from=model"], preset="recommended")
     assert model.head.wz_from == "model" and model.scaler.name == "similarity"
+    folder = experiment_config(None, {"source.name": "twin:microcat"}, preset="recommended")
+    assert "labels" not in folder.source.params or folder.source.params["labels"] == "poses"
+    assert folder.target.params["labels"] == "fused"
 
 
 def test_print_config_reads_back_through_config(tmp_path: Path) -> None:

@@ -3,8 +3,9 @@
 One module per concern: :mod:`~dadyn.cli.plugins`, :mod:`~dadyn.cli.robots`,
 :mod:`~dadyn.cli.recordings`, :mod:`~dadyn.cli.simulate`, :mod:`~dadyn.cli.run`,
 :mod:`~dadyn.cli.compare`, :mod:`~dadyn.cli.report`, :mod:`~dadyn.cli.imports`,
-:mod:`~dadyn.cli.export` and :mod:`~dadyn.cli.estimate`; every
-command's errors reach the terminal through :mod:`~dadyn.cli.errors`.
+:mod:`~dadyn.cli.export` and :mod:`~dadyn.cli.estimate`; the options ``run``,
+``compare`` and ``curve`` share are in :mod:`~dadyn.cli.options`; every command's errors
+reach the terminal through :mod:`~dadyn.cli.errors`.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from dadyn.cli.errors import ErrorReportingGroup
 from dadyn.cli.estimate import estimate
 from dadyn.cli.export import export
 from dadyn.cli.imports import import_app
+from dadyn.cli.options import ConfigFlagsCommand
 from dadyn.cli.plugins import plugins_app
 from dadyn.cli.recordings import recordings_app
 from dadyn.cli.report import report
@@ -40,10 +42,10 @@ app.add_typer(plugins_app, name="plugins")
 app.add_typer(robots_app, name="robots")
 app.add_typer(recordings_app, name="recordings")
 app.command("simulate")(simulate)
-app.command("run")(run)
+app.command("run", cls=ConfigFlagsCommand)(run)
 app.command("report")(report)
-app.command("compare")(compare)
-app.command("curve")(curve)
+app.command("compare", cls=ConfigFlagsCommand)(compare)
+app.command("curve", cls=ConfigFlagsCommand)(curve)
 app.add_typer(import_app, name="import")
 app.command("export")(export)
 app.command("estimate")(estimate)

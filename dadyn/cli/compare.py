@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
@@ -12,21 +13,26 @@ import typer
 from dadyn.atomic import output_lock
 from dadyn.cli.console import command_seconds, console
 from dadyn.cli.errors import CliError
-from dadyn.cli.run import (
+from dadyn.cli.options import (
     CacheOpt,
-    EpochsOpt,
+    ConfigOpt,
+    ExecutorOpt,
+    OverrideOpt,
+    PrintConfigOpt,
     QuietOpt,
+    RayAddressOpt,
     ScoreAgainstOpt,
-    SourceOpt,
-    TargetOpt,
-    print_config,
+    WorkersOpt,
+    config_flags,
 )
+from dadyn.cli.run import print_config
 
 if TYPE_CHECKING:
     from rich.table import Table
 
     from dadyn.compare import Cell, CompareResult
     from dadyn.compare.presets import Axes
+    from dadyn.config_file import Overrides
 
 
 AlignersOpt = Annotated[
@@ -65,28 +71,6 @@ PresetOpt = Annotated[
 MaxCellsOpt = Annotated[
     int, typer.Option(help="Refuse a grid of more cells than this, before any runs.")
 ]
-ExecutorOpt = Annotated[
-    str,
-    typer.Option(
-        help="What runs the cells: local (this machine: a spawned process pool, or this "
-        "process for one worker) or ray (a local Ray instance of --workers CPUs, or the "
-        "cluster at --ray-address; pip install 'dadyn\\[ray]'). See docs/compare.md."
-    ),
-]
-WorkersOpt = Annotated[
-    int | None,
-    typer.Option(
-        help="Cells run at once (default: one per CPU core; with --ray-address, the cluster's "
-        "CPUs)."
-    ),
-]
-RayAddressOpt = Annotated[
-    str | None,
-    typer.Option(
-        help="HOST:PORT of a running Ray cluster's head (`ray start --head`) to run the cells "
-        "on, with --executor ray."
-    ),
-]
 
 
 def run_options(executor: str, ray_address: str | None, workers: int | None) -> dict[str, Any]:
@@ -103,13 +87,15 @@ def run_options(executor: str, ray_address: str | None, workers: int | None) -> 
     return {"workers": workers, "executor": executor, "executor_params": params}
 
 
-def default_folder(kind: str, source: str, target: str) -> Path:
-    """``runs/<kind>-<source>-to-<target>`` for ``compare`` and ``curve`` without ``--out``,
-    the robots by their display names (a robot folder's ``robot.toml`` name)."""
+def default_folder(kind: str, sources: str | Sequence[str], target: str) -> Path:
+    """``runs/<kind>-<sources>-to-<target>`` for ``compare`` and ``curve`` without ``--out``,
+    the robots by their display names (a robot folder's ``robot.toml`` name), several sources
+    joined by ``+``."""
     from dadyn.folder_robot import robot_label
     from dadyn.names import safe_name
 
-    name = f"{kind}-{robot_label(source)}-to-{robot_label(target)}"
+    shown = "+".join(robot_label(s) for s in ([sources] if isinstance(sources, str) else sources))
+    name = f"{kind}-{shown}-to-{robot_label(target)}"
     return Path("runs") / safe_name(f"{kind} folder name", name, "--source/--target")
 
 
@@ -135,41 +121,28 @@ def _seeds(text: str) -> int:
     return value
 
 
-def _split_overrides(
-    overrides: list[str],
-) -> tuple[list[str], dict[str, list[str]], dict[str, list[str]]]:
-    """Base-config overrides, and ``aligners.<name>.<param>`` / ``encoders.<name>.<param>``
-    overrides per plugin name (as ``<param>=<value>``)."""
-    base: list[str] = []
-    per: dict[str, dict[str, list[str]]] = {"aligners": {}, "encoders": {}}
-    for item in overrides:
-        key, sep, value = item.partition("=")
-        parts = key.strip().split(".")
-        if sep and parts[0] in per:
-            if len(parts) < 3 or not all(parts):
-                raise CliError(
-                    f"-o {item}: give plugin parameters as {parts[0]}.<name>.<parameter>=<value>"
-                )
-            per[parts[0]].setdefault(parts[1], []).append(".".join(parts[2:]) + "=" + value)
-        elif sep and parts[0] in ("aligner", "encoder", "seed"):
-            flag = {"aligner": "--aligners", "encoder": "--encoders", "seed": "--seeds"}[parts[0]]
+PER_CELL_FLAGS = {"aligner": "--aligners", "encoder": "--encoders", "seed": "--seeds"}
+"""The config keys compare sets per cell, and the flag that gives them."""
+
+
+def _overrides(items: list[str]) -> Overrides:
+    """The ``-o`` items (:func:`dadyn.config_file.parse_overrides`); a key compare sets per
+    cell is refused with the flag that gives it."""
+    from dadyn.config_file import parse_overrides
+
+    overrides = parse_overrides(items)
+    for o in overrides.config:
+        flag = PER_CELL_FLAGS.get(o.key[0])
+        if flag is not None:
             raise CliError(
-                f"-o {item}: compare sets {parts[0]} per cell; use {flag}"
+                f"-o {o.item}: compare sets {o.key[0]} per cell; use {flag}"
                 + (
-                    f", and -o {parts[0]}s.<name>.<parameter>=<value> for parameters"
-                    if parts[0] != "seed"
+                    f", and -o {o.key[0]}s.<name>.<parameter>=<value> for parameters"
+                    if o.key[0] != "seed"
                     else ""
                 )
             )
-        else:
-            base.append(item)
-    return base, per["aligners"], per["encoders"]
-
-
-def _params(overrides: dict[str, list[str]]) -> dict[str, dict[str, Any]]:
-    from dadyn.config_file import apply_overrides
-
-    return {name: apply_overrides({}, items) for name, items in overrides.items()}
+    return overrides
 
 
 def _cell(mean: float, std: float) -> str:
@@ -179,12 +152,17 @@ def _cell(mean: float, std: float) -> str:
 def _grid_axes(items: list[str]) -> list[tuple[str, tuple[str, ...]]]:
     """``--grid KEY=V1,V2,...`` flags as (key, value texts); the values are parsed and
     validated with the config (:func:`dadyn.compare.plan.grid_points`)."""
+    from dadyn.config_file import ConfigFileError, split_item
+
     axes = []
     for item in items:
-        key, sep, values = item.partition("=")
-        if not sep or not key.strip():
-            raise CliError(f"--grid {item}: give KEY=V1,V2,... (--grid train.lambda_align=0,0.5)")
-        axes.append((key.strip(), tuple(v.strip() for v in values.split(",")) if values else ()))
+        try:
+            key, values = split_item(item, "--grid")
+        except ConfigFileError:
+            raise CliError(
+                f"--grid {item}: give KEY=V1,V2,... (--grid train.lambda_align=0,0.5)"
+            ) from None
+        axes.append((".".join(key), tuple(v.strip() for v in values.split(",")) if values else ()))
     return axes
 
 
@@ -351,7 +329,7 @@ def _selection_table(result: CompareResult, yardstick: str) -> Table:
 
 def _print_result(result: CompareResult, folder: Path, yardstick: str) -> None:
     from dadyn.compare import ZERO_SHOT, best_line
-    from dadyn.compare.execute import TRACEBACK_FILE
+    from dadyn.execution.grid import cell_folder
 
     if not result.table.empty:
         console.print(_rmse_table(result, yardstick))
@@ -370,18 +348,17 @@ def _print_result(result: CompareResult, folder: Path, yardstick: str) -> None:
     )
     console.print(f"results in {folder}/ ({command_seconds():.0f} s)", soft_wrap=True)
     for key, message in result.errors.items():
-        trace = folder / "cells" / key / TRACEBACK_FILE
+        trace = cell_folder(folder, key).traceback
         where = f" (traceback in {trace})" if trace.is_file() else ""
         typer.echo(f"error: cell {key} failed: {message}{where}", err=True)
 
 
+@config_flags(exclude=PER_CELL_FLAGS)
 def compare(
-    source: SourceOpt = None,
-    target: TargetOpt = None,
+    flags: dict[str, object],
     aligners: AlignersOpt = None,
     encoders: EncodersOpt = None,
     seeds: Annotated[str, typer.Option(help="Seeds per combination (0, 1, …).")] = "3",
-    epochs: EpochsOpt = None,
     ablations: AblationsOpt = None,
     grid: GridOpt = None,
     preset: PresetOpt = None,
@@ -389,18 +366,8 @@ def compare(
     out: Annotated[
         Path | None, typer.Option(help="Comparison folder (default runs/compare-<robots>).")
     ] = None,
-    config: Annotated[
-        Path | None, typer.Option("--config", help="Base experiment config (TOML, JSON, YAML).")
-    ] = None,
-    override: Annotated[
-        list[str] | None,
-        typer.Option(
-            "-o",
-            "--override",
-            help="key=value on the base config (-o train.batch_size=128), or a plugin's "
-            "parameter (-o aligners.mmd.sigma=0.5, -o encoders.gru.hidden=64).",
-        ),
-    ] = None,
+    config: ConfigOpt = None,
+    override: OverrideOpt = None,
     workers: WorkersOpt = None,
     reference: Annotated[
         str | None,
@@ -413,13 +380,7 @@ def compare(
     ray_address: RayAddressOpt = None,
     score_against: ScoreAgainstOpt = "labels",
     cache_dir: CacheOpt = None,
-    print_config_only: Annotated[
-        bool,
-        typer.Option(
-            "--print-config",
-            help="Print the first cell's resolved experiment config (YAML) and exit.",
-        ),
-    ] = False,
+    print_config_only: PrintConfigOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Compare aligners × encoders × swept config keys over seeds: a table, a plot, paired
@@ -437,15 +398,18 @@ def compare(
     n_seeds = _seeds(seeds)
     check_yardstick(score_against)
     options = run_options(executor, ray_address, workers)
-    base_items, aligner_items, encoder_items = _split_overrides(list(override or []))
-    flags = {"source.name": source, "target.name": target, "train.epochs": epochs}
+    overrides = _overrides(list(override or []))
     grid = CompareGrid(
         base=experiment_config_data(
-            config, flags, base_items, cache_dir=cache_dir, preset=experiment_preset
+            config,
+            flags,
+            overrides.without("aligners", "encoders"),
+            cache_dir=cache_dir,
+            preset=experiment_preset,
         ),
         seeds=n_seeds,
-        aligner_params=_params(aligner_items),
-        encoder_params=_params(encoder_items),
+        aligner_params=overrides.params("aligners"),
+        encoder_params=overrides.params("encoders"),
         reference=reference,
         max_cells=max_cells,
         **dataclasses.asdict(axes),
@@ -471,7 +435,7 @@ def _run_and_print(
     from dadyn.compare import run_compare
 
     first = cells[0].config
-    folder = out or default_folder("compare", first.source.name, first.target.name)
+    folder = out or default_folder("compare", [c.name for c in first.sources], first.target.name)
     with output_lock(folder), RichReporter(console, quiet=quiet) as reporter:
         result = run_compare(cells, folder, reporter=reporter, reference=reference,
                              score_against=score_against, **options)  # fmt: skip

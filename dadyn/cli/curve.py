@@ -8,20 +8,20 @@ from typing import Annotated
 
 import typer
 
-from dadyn.cli.compare import ExecutorOpt, RayAddressOpt, default_folder, run_options
+from dadyn.cli.compare import default_folder, run_options
 from dadyn.cli.console import command_seconds, console
 from dadyn.cli.errors import CliError
-from dadyn.cli.run import (
+from dadyn.cli.options import (
     CacheOpt,
     ConfigOpt,
-    EpochsOpt,
+    ExecutorOpt,
+    OverrideOpt,
     PresetOpt,
     PrintConfigOpt,
     QuietOpt,
-    ScalerOpt,
+    RayAddressOpt,
     ScoreAgainstOpt,
-    SourceOpt,
-    TargetOpt,
+    config_flags,
 )
 
 
@@ -37,27 +37,19 @@ def _minutes(text: str) -> list[float]:
     return values
 
 
+@config_flags(exclude=("seed", "target_minutes"), defaults={"rows": "all"})
 def curve(
-    source: SourceOpt = None,
-    target: TargetOpt = None,
+    flags: dict[str, object],
     minutes: Annotated[
         str, typer.Option(help="Comma-separated labelled target minutes.")
     ] = "0,0.5,1,2,5,10,20",
     seeds: Annotated[int, typer.Option(help="Seeds per budget (0, 1, …).")] = 3,
-    rows: Annotated[
-        str, typer.Option(help="Row sets: paper, few-shot, baselines, all, or a comma list.")
-    ] = "all",
-    epochs: EpochsOpt = None,
-    scaler: ScalerOpt = None,
     out: Annotated[
         Path | None, typer.Option(help="Curve folder (default runs/curve-<robots>).")
     ] = None,
     config: ConfigOpt = None,
     preset: PresetOpt = None,
-    override: Annotated[
-        list[str] | None,
-        typer.Option("-o", "--override", help="key=value on the base config."),
-    ] = None,
+    override: OverrideOpt = None,
     workers: Annotated[int, typer.Option(help="Cells run at once, one torch thread each.")] = 1,
     executor: ExecutorOpt = "local",
     ray_address: RayAddressOpt = None,
@@ -81,19 +73,12 @@ def curve(
     if seeds < 1:
         raise CliError(f"--seeds must be at least 1, got {seeds}")
     options = run_options(executor, ray_address, workers)
-    flags = {
-        "source.name": source,
-        "target.name": target,
-        "scaler.name": scaler,
-        "train.epochs": epochs,
-        "rows": rows,
-    }
     base = experiment_config(config, flags, override or [], cache_dir=cache_dir, preset=preset)
     if print_config_only:
         print_config(base)
         return
     cells = plan_curve(base, _minutes(minutes), seeds)
-    folder = out or default_folder("curve", base.source.name, base.target.name)
+    folder = out or default_folder("curve", [c.name for c in base.sources], base.target.name)
     with RichReporter(console, quiet=quiet) as reporter:
         table, ran = run_curve(cells, folder, reporter=reporter, **options)
     files, _ = write_curve(table, folder, seeds, score_against)

@@ -10,51 +10,20 @@ import typer
 from dadyn.atomic import output_lock
 from dadyn.cli.console import command_seconds, console
 from dadyn.cli.errors import CliError, Interrupted
+from dadyn.cli.options import (
+    CacheOpt,
+    ConfigOpt,
+    OverrideOpt,
+    PresetOpt,
+    PrintConfigOpt,
+    QuietOpt,
+    ScoreAgainstOpt,
+    config_flags,
+)
 
 if TYPE_CHECKING:
     from dadyn.cli.progress import RichReporter
     from dadyn.experiment import ExperimentConfig, Results
-
-ConfigOpt = Annotated[
-    Path | None, typer.Option("--config", help="Experiment config (TOML, JSON or YAML).")
-]
-CacheOpt = Annotated[
-    Path | None,
-    typer.Option(
-        help="Simulated-data cache of the simulated robots (default $DADYN_CACHE_DIR/sim, "
-        "else ~/.cache/dadyn/sim); the same as -o source.params.cache_dir=... for each."
-    ),
-]
-QuietOpt = Annotated[bool, typer.Option(help="No progress bars.")]
-SourceOpt = Annotated[str | None, typer.Option(help="Source robot (default ucat).")]
-TargetOpt = Annotated[str | None, typer.Option(help="Target robot (default microcat).")]
-ScalerOpt = Annotated[
-    str | None, typer.Option(help="Scaler plugin (default zscore; similarity: dimensionless).")
-]
-EpochsOpt = Annotated[int | None, typer.Option(help="Training epochs (default 50).")]
-ScoreAgainstOpt = Annotated[
-    str,
-    typer.Option(
-        help="What the printed table, paired statistics, sensitivity, selection ρ and curve "
-        "rank by: labels (the paper's), clean (labels of a perfect camera: clean_* columns) "
-        "or truth (true_* columns). Every yardstick the test recordings have is saved."
-    ),
-]
-PresetOpt = Annotated[
-    str | None,
-    typer.Option(
-        help="A named, complete configuration to start from (a dadyn.presets plugin: paper, "
-        "the default; recommended, the best measured); --config, the flags and -o apply on "
-        "top. dadyn plugins show NAME says what one sets."
-    ),
-]
-PrintConfigOpt = Annotated[
-    bool,
-    typer.Option(
-        "--print-config",
-        help="Print the resolved experiment config (YAML, which --config reads) and exit.",
-    ),
-]
 
 
 def print_config(config: ExperimentConfig) -> None:
@@ -82,23 +51,24 @@ def _run_dir(
     from dadyn.experiment.run_name import default_run_name
     from dadyn.folder_robot import resolve_robot, robot_label
     from dadyn.names import safe_name
-    from dadyn.report.run_folder import is_complete
+    from dadyn.run_folder import RunFolder
 
-    src = robot_label(cfg.source.name, resolve_robot(cfg.source.name, cfg.source.params))
+    srcs = [robot_label(c.name, resolve_robot(c.name, c.params)) for c in cfg.sources]
     tgt = robot_label(cfg.target.name, resolve_robot(cfg.target.name, cfg.target.params))
+    src = "+".join(srcs)
     run_dir = out or Path("runs") / safe_name(
-        "run folder name", default_run_name(cfg, src, tgt), "--source/--target", None
+        "run folder name", default_run_name(cfg, srcs, tgt), "--source/--target", None
     )
     if resume and force:
         raise CliError(
             "--resume continues an unfinished run and --force starts one over; give one of them"
         )
-    if resume and is_complete(run_dir):
+    if resume and RunFolder(run_dir).is_complete():
         raise CliError(
             f"{run_dir} holds a complete run: nothing to resume; pass --force without --resume "
             "to overwrite it"
         )
-    if not force and is_complete(run_dir):
+    if not force and RunFolder(run_dir).is_complete():
         raise FileExistsError(
             f"{run_dir} already holds the results of this configuration; --out NEW_FOLDER "
             "keeps them and writes elsewhere, --force retrains and overwrites them"
@@ -152,14 +122,14 @@ def _interrupted(reporter: RichReporter, run_dir: Path, writing: bool) -> Interr
     """What Ctrl-C left: the checkpoints of the epochs done during training (nothing before
     the first); an unfinished folder during writing."""
     from dadyn.checkpoint import CHECKPOINT_DIR, has_checkpoints
-    from dadyn.report.run_folder import COMPLETE_FILE
+    from dadyn.run_folder import RunFolder
 
     kept = has_checkpoints(run_dir / CHECKPOINT_DIR)
     resume = "; the same command with --resume continues from them"
     if writing:
         return Interrupted(
             f"interrupted while writing {run_dir}; the folder is unfinished (no "
-            f"{COMPLETE_FILE}), and the same command rewrites it without --force"
+            f"{RunFolder.COMPLETE}), and the same command rewrites it without --force"
             + (
                 f" (with --resume, from the checkpoints in {run_dir / CHECKPOINT_DIR})"
                 if kept
@@ -202,42 +172,14 @@ def _print_results(results: Results, run_dir: Path, title: str, score_against: s
         )
 
 
+@config_flags()
 def run(
-    source: SourceOpt = None,
-    target: TargetOpt = None,
-    aligner: Annotated[str | None, typer.Option(help="Aligner plugin (default mmd).")] = None,
-    encoder: Annotated[str | None, typer.Option(help="Encoder plugin (default cnn).")] = None,
-    baseline_encoder: Annotated[
-        str | None,
-        typer.Option(help="Encoder plugin of the baselines (default: the paper's CNN)."),
-    ] = None,
-    probe: Annotated[str | None, typer.Option(help="Probe plugin (default linear).")] = None,
-    scaler: ScalerOpt = None,
-    epochs: EpochsOpt = None,
-    seed: Annotated[int | None, typer.Option(help="Seed of the run (default 0).")] = None,
-    target_minutes: Annotated[
-        float | None,
-        typer.Option(help="Labelled minutes of the target's training recordings (default all)."),
-    ] = None,
-    target_val_minutes: Annotated[
-        float | None,
-        typer.Option(help="Labelled minutes of its validation recordings (default all)."),
-    ] = None,
-    rows: Annotated[
-        str | None,
-        typer.Option(
-            help="Rows of the table: a row set (paper, the default; few-shot; baselines; all) "
-            "or several joined by commas (paper,baselines)."
-        ),
-    ] = None,
+    flags: dict[str, object],
     score_against: ScoreAgainstOpt = "labels",
     out: Annotated[Path | None, typer.Option(help="Run folder (default runs/<names>).")] = None,
     config: ConfigOpt = None,
     preset: PresetOpt = None,
-    override: Annotated[
-        list[str] | None,
-        typer.Option("-o", "--override", help="key=value, e.g. -o train.lambda_dyn=0"),
-    ] = None,
+    override: OverrideOpt = None,
     cache_dir: CacheOpt = None,
     force: Annotated[bool, typer.Option(help="Overwrite results in the run folder.")] = False,
     resume: ResumeOpt = False,
@@ -249,20 +191,6 @@ def run(
     from dadyn.evaluate import check_yardstick
 
     check_yardstick(score_against)
-    flags = {
-        "source.name": source,
-        "target.name": target,
-        "aligner.name": aligner,
-        "encoder.name": encoder,
-        "baseline_encoder.name": baseline_encoder,
-        "probe.name": probe,
-        "scaler.name": scaler,
-        "train.epochs": epochs,
-        "seed": seed,
-        "target_labels.minutes": target_minutes,
-        "target_labels.val_minutes": target_val_minutes,
-        "rows": rows,
-    }
     cfg = experiment_config(config, flags, override or [], cache_dir=cache_dir, preset=preset)
     if print_config_only:
         print_config(cfg)

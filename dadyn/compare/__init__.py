@@ -46,10 +46,10 @@ it once any step imports that submodule.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from dadyn.compare.plan import plan
+from dadyn.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from dadyn.compare.analyse import (
@@ -99,7 +99,6 @@ if TYPE_CHECKING:
         resolve_axes,
     )
     from dadyn.compare.selection import (
-        SELECTION_FILE,
         selection_ranks,
         selection_table,
     )
@@ -147,7 +146,6 @@ _EXPORTS: dict[str, str] = {
     "PRESETS": "dadyn.compare.presets",
     "Preset": "dadyn.compare.presets",
     "resolve_axes": "dadyn.compare.presets",
-    "SELECTION_FILE": "dadyn.compare.selection",
     "selection_ranks": "dadyn.compare.selection",
     "selection_table": "dadyn.compare.selection",
     "sensitivity_table": "dadyn.compare.sensitivity",
@@ -168,7 +166,6 @@ __all__ = [
     "PAIRED_COLUMNS",
     "PAIRED_TEST",
     "PRESETS",
-    "SELECTION_FILE",
     "ZERO_SHOT",
     "Cell",
     "CellStatus",
@@ -201,15 +198,4 @@ __all__ = [
     "variant_name",
 ]
 
-
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'dadyn.compare' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

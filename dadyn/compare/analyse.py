@@ -31,6 +31,7 @@ from dadyn.evaluate import METRIC_COLUMNS, metric_name, present_metric_columns
 from dadyn.experiment import ZERO_SHOT
 from dadyn.progress import NullReporter, Reporter
 from dadyn.registry import registry
+from dadyn.run_folder import RunFolder
 
 ALPHA = 0.05
 """A difference is significant when its Wilcoxon p < ALPHA and its 95 % CI excludes 0."""
@@ -91,13 +92,13 @@ def _cell_frames(out: Path, cells: Sequence[Cell], name: str, columns: list[str]
 
 def cell_results(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
     """Every finished cell's Table I (``results.csv``), one row per cell × model."""
-    return _cell_frames(out, cells, "results.csv", ["model"])
+    return _cell_frames(out, cells, RunFolder.RESULTS_CSV, ["model"])
 
 
 def recording_scores(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
     """Every finished cell's scores per target test recording (``results_per_recording.csv``),
     one row per cell × model × recording: what :func:`paired_differences` pairs."""
-    return _cell_frames(out, cells, "results_per_recording.csv", ["model", "recording"])
+    return _cell_frames(out, cells, RunFolder.PER_RECORDING_CSV, ["model", "recording"])
 
 
 def summary_table(out: Path, cells: Sequence[Cell]) -> pd.DataFrame:
@@ -333,7 +334,7 @@ def best_line(best: dict[str, Any] | None) -> str:
 
 
 def _latents(out: Path, cell: Cell) -> tuple[np.ndarray, np.ndarray]:
-    with np.load(cell_dir(out, cell) / "embeddings.npz") as npz:
+    with np.load(RunFolder(cell_dir(out, cell)).embeddings) as npz:
         zs, zt = npz["latents_source"], npz["latents_target"]
     rng = np.random.default_rng(cell.seed)
     if len(zs) > MAX_LATENTS:

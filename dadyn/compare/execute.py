@@ -1,9 +1,11 @@
 """Executing a comparison: run the planned cells that are not finished, then analyse and write.
 
-A cell whose results are on disk under the same resolved config is skipped; a cell whose
-manifest holds another config is rerun, never reused. An ``executors`` plugin runs the cells
-(:mod:`dadyn.execution`): by default ``local``, in separate processes (spawned, one torch
-thread each) when more than one worker is asked for, else in this process.
+The cells run through the grid runner :func:`dadyn.execution.grid.run_grid` (:data:`CELL_SPEC`):
+a cell whose results are on disk, unchanged, under the same resolved config and plugins is
+skipped; a cell whose manifest holds another config is rerun, never reused; one whose plugins
+changed is rerun with a line. An ``executors`` plugin runs the cells (:mod:`dadyn.execution`):
+by default ``local``, in separate processes (spawned, one torch thread each) when more than
+one worker is asked for, else in this process.
 """
 
 from __future__ import annotations
@@ -13,14 +15,14 @@ import json
 import time
 import traceback
 import uuid
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import pandas as pd
 
-from dadyn.checkpoint import CHECKPOINT_DIR
+from dadyn.atomic import atomic_write_text
 from dadyn.compare import outputs as report
 from dadyn.compare.analyse import (
     ZERO_SHOT,
@@ -29,22 +31,18 @@ from dadyn.compare.analyse import (
     paired_table,
     summary_table,
 )
-from dadyn.compare.plan import Cell, CompareError, cell_dir, reference_aligner
-from dadyn.compare.selection import (
-    SELECTION_FILE,
-    selection_ranks,
-    selection_table,
-    write_selection_inputs,
-)
+from dadyn.compare.plan import Cell, CompareError, reference_aligner
+from dadyn.compare.selection import selection_ranks, selection_table, write_selection_inputs
 from dadyn.compare.sensitivity import sensitivity_table
 from dadyn.data.dataset import TransferDataset
 from dadyn.evaluate import check_yardstick, require_yardstick, yardsticks_of
-from dadyn.execution import DEFAULT_EXECUTOR, Executor, Tally, create_executor
+from dadyn.execution import DEFAULT_EXECUTOR, create_executor
+from dadyn.execution.grid import GridOutcome, GridSpec, cell_folder, cell_problem, run_grid
 from dadyn.experiment import ExperimentConfig, load_dataset, run_experiment
-from dadyn.integrity import COMPLETE_FILE, marker_problem, warn_changed
 from dadyn.progress import NullReporter, Reporter
 from dadyn.report.manifest import plugins_changed, plugins_used
-from dadyn.report.run_folder import RESULT_FILES, write_run
+from dadyn.report.run_folder import write_run
+from dadyn.run_folder import RunFolder
 
 CellStatus = Literal["skipped", "ran", "rerun", "failed"]
 
@@ -75,44 +73,18 @@ class CompareResult:
         return sum(1 for s in self.status.values() if s == status)
 
 
-def _files_problem(out: Path, cell: Cell) -> str | None:
-    """Why the cell's folder is not complete with unchanged files (None when it is): its
-    completion marker and every file it vouches for, each result file and the selection
-    inputs among them (:func:`~dadyn.integrity.marker_problem`)."""
-    return marker_problem(cell_dir(out, cell), (*RESULT_FILES, SELECTION_FILE))
-
-
-def finished_problem(out: Path, cell: Cell) -> str | None:
-    """Why the cell's run folder does not hold a complete run written under its config, in
-    words (None when it does): its files unchanged since written, and the manifest's config
-    the cell's."""
-    problem = _files_problem(out, cell)
-    if problem is not None:
-        return problem
-    manifest_file = cell_dir(out, cell) / "manifest.json"
-    try:
-        manifest = json.loads(manifest_file.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return f"{manifest_file} cannot be read"
-    if not isinstance(manifest, dict) or manifest.get("config") != cell.config_json():
-        return f"{manifest_file} holds another config"
-    return _plugins_problem(manifest, cell)
-
-
-def _plugins_problem(manifest: dict[str, Any], cell: Cell) -> str | None:
-    """Why the cell's plugins are not those it ran with (another version or module), or
-    None: the cell's fingerprint is its config and its plugins."""
-    return plugins_changed(manifest.get("plugins"), plugins_used(cell.config_json()))
+def _plugins_problem(manifest: dict[str, Any], config: dict[str, Any]) -> str | None:
+    """Why the plugins a cell's ``manifest`` records are not those its ``config`` names now
+    (another version or module), or None: a cell's fingerprint is its config and its
+    plugins."""
+    return plugins_changed(manifest.get("plugins"), plugins_used(config))
 
 
 def is_finished(out: Path, cell: Cell) -> bool:
     """Whether the cell's run folder holds a complete, unchanged run written under its config
-    (:func:`finished_problem`)."""
-    return finished_problem(out, cell) is None
+    with the plugins it would use now (:func:`dadyn.execution.grid.cell_problem`)."""
+    return cell_problem(CELL_SPEC, out, cell) is None
 
-
-TRACEBACK_FILE = "traceback.txt"
-"""A failed cell's traceback, in its folder (removed when the cell next succeeds)."""
 
 _WORKER_DATA: dict[str, dict[str, TransferDataset]] = {}
 """A process's datasets per data config, for every cell of one comparison it runs (keyed by
@@ -139,13 +111,14 @@ def _run_cell(
     """Run one cell into ``folder`` (overwriting it), resuming the training stages an
     interrupted attempt checkpointed there, on ``datasets`` (each data config's, filled as
     needed; None: loaded for this cell alone); returns its wall time in seconds. A cell that
-    raises leaves its traceback in ``folder`` (:data:`TRACEBACK_FILE`)."""
+    raises leaves its traceback in ``folder`` (``traceback.txt``)."""
+    cell = RunFolder(Path(folder))
     try:
-        return _train_cell(config_json, Path(folder), {} if datasets is None else datasets)
+        return _train_cell(config_json, cell, {} if datasets is None else datasets)
     except Exception:
         with contextlib.suppress(OSError):
-            Path(folder).mkdir(parents=True, exist_ok=True)
-            Path(folder, TRACEBACK_FILE).write_text(traceback.format_exc())
+            cell.path.mkdir(parents=True, exist_ok=True)
+            atomic_write_text(cell.traceback, traceback.format_exc(), force=True)
         raise
 
 
@@ -156,19 +129,19 @@ def _cell_job(config_json: dict[str, Any], folder: str, run: str) -> float:
 
 
 def _train_cell(
-    config_json: dict[str, Any], folder: Path, datasets: dict[str, TransferDataset]
+    config_json: dict[str, Any], folder: RunFolder, datasets: dict[str, TransferDataset]
 ) -> float:
     config = ExperimentConfig.model_validate(config_json)
     key = _data_key(config)
     if key not in datasets:
         datasets[key] = load_dataset(config)
     started = time.perf_counter()
-    results = run_experiment(config, data=datasets[key], checkpoint_dir=folder / CHECKPOINT_DIR)
+    results = run_experiment(config, data=datasets[key], checkpoint_dir=folder.checkpoints)
     wall = time.perf_counter() - started
-    (folder / COMPLETE_FILE).unlink(missing_ok=True)
-    (folder / TRACEBACK_FILE).unlink(missing_ok=True)
-    write_selection_inputs(results.selection_inputs, folder)
-    write_run(results, folder, force=True, wall_time=wall, render=False)
+    folder.complete_marker.unlink(missing_ok=True)
+    folder.traceback.unlink(missing_ok=True)
+    write_selection_inputs(results.selection_inputs, folder.path)
+    write_run(results, folder.path, force=True, wall_time=wall, render=False)
     return wall
 
 
@@ -188,34 +161,25 @@ def _load_datasets(cells: Sequence[Cell]) -> dict[str, TransferDataset]:
     return datasets
 
 
-def _run_cells(
-    todo: Sequence[Cell],
-    out: Path,
-    executor: Executor,
-    datasets: dict[str, TransferDataset],
-    done: Callable[[Cell, BaseException | None], None],
-) -> None:
-    """Run ``todo`` on ``executor`` (a cell run in this process reads ``datasets``), calling
-    ``done(cell, error or None)`` as each cell ends."""
+@contextlib.contextmanager
+def _batch(todo: Sequence[Cell]) -> Iterator[tuple[str]]:
+    """Around each batch of cells: every data config's dataset loaded once, before any cell
+    runs (a cell run in this process reads it), and the comparison's id for the jobs."""
+    datasets = _load_datasets(todo)
     run = uuid.uuid4().hex
     _WORKER_DATA.clear()
     _WORKER_DATA[run] = datasets
-    jobs = [(c.config_json(), str(cell_dir(out, c)), run) for c in todo]
-
-    def ended(index: int, outcome: Any) -> None:
-        done(todo[index], outcome if isinstance(outcome, BaseException) else None)
-
     try:
-        executor.run(_cell_job, jobs, ended)
+        yield (run,)
     finally:
         _WORKER_DATA.clear()
 
 
-def _zero_shot_rmse(out: Path, cell: Cell) -> dict[str, float]:
+def _zero_shot_rmse(folder: RunFolder) -> dict[str, float]:
     """The cell's zero-shot RMSE vx for the progress line (none when its table cannot be
     read: the check after the last cell reports that)."""
     try:
-        table = pd.read_csv(cell_dir(out, cell) / "results.csv")
+        table = pd.read_csv(folder.results_csv)
         row = table[table["model"] == ZERO_SHOT]
         return {f"{ZERO_SHOT} RMSE vx": float(row["rmse_vx"].iloc[0])} if len(row) else {}
     except (OSError, ValueError, KeyError):
@@ -282,95 +246,32 @@ def run_compare(
     runner = create_executor(executor, executor_params, workers=workers)
     reporter = reporter or NullReporter()
     out.mkdir(parents=True, exist_ok=True)
-    status, todo = _plan_status(out, cells)
-    errors: dict[str, str] = {}
-    with contextlib.ExitStack() as stack:
-        if todo:
-            stack.enter_context(runner)
-            _execute(todo, out, runner, reporter, status, errors)
-        else:
-            reporter.start("cells", 0)
-            reporter.end("cells")
-        lost = _lost(out, cells, status)
-        if lost:
-            if not todo:
-                stack.enter_context(runner)
-            for cell, problem in lost:
-                warn_changed(cell.key, problem)
-                status[cell.key] = "rerun"
-            _execute([c for c, _ in lost], out, runner, reporter, status, errors)
+    had_results = {c.key for c in cells if cell_folder(out, c.key).results_json.exists()}
+    outcome = run_grid(CELL_SPEC, cells, out, runner, reporter)
+    status, errors = _statuses(cells, outcome, had_results)
     return _analyse(out, list(cells), status, errors, ref, reporter, score_against)
 
 
-def _plugins_changed(folder: Path, cell: Cell) -> str | None:
-    """:func:`_plugins_problem` of a complete cell whose manifest holds its config."""
-    try:
-        manifest = json.loads((folder / "manifest.json").read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return None
-    if not isinstance(manifest, dict) or manifest.get("config") != cell.config_json():
-        return None
-    return _plugins_problem(manifest, cell)
-
-
-def _plan_status(out: Path, cells: Sequence[Cell]) -> tuple[dict[str, CellStatus], list[Cell]]:
-    """Each cell's status before any runs (skipped when finished, else ran or rerun) and the
-    cells to run; a finished cell whose files changed or vanished (not one whose config
-    changed) is said, as one :class:`~dadyn.integrity.CellChangedWarning`, to run again."""
+def _statuses(
+    cells: Sequence[Cell], outcome: GridOutcome, had_results: set[str]
+) -> tuple[dict[str, CellStatus], dict[str, str]]:
+    """Each cell's status (a cell run over earlier results is rerun, as is one run again
+    after it finished; one that raised, or is no longer finished at the end, failed, never
+    left out of the tables unsaid) and each failed cell's error."""
+    errors = {
+        **outcome.failed,
+        **{k: f"its run folder changed after it finished: {p}" for k, p in outcome.lost.items()},
+    }
     status: dict[str, CellStatus] = {}
-    todo: list[Cell] = []
     for cell in cells:
-        folder = cell_dir(out, cell)
-        if finished_problem(out, cell) is None:
-            status[cell.key] = "skipped"
-            continue
-        changed = _files_problem(out, cell) or _plugins_changed(folder, cell)
-        if changed is not None and (folder / COMPLETE_FILE).is_file():
-            warn_changed(cell.key, changed)
-        todo.append(cell)
-        status[cell.key] = "rerun" if (folder / "results.json").exists() else "ran"
-    return status, todo
-
-
-def _execute(
-    todo: Sequence[Cell],
-    out: Path,
-    runner: Executor,
-    reporter: Reporter,
-    status: dict[str, CellStatus],
-    errors: dict[str, str],
-) -> None:
-    """Run ``todo`` on the started ``runner`` as one ``cells`` stage, recording each failure
-    in ``status`` and ``errors``."""
-    tally = Tally(len(todo), runner.slots(len(todo)))
-
-    def done(cell: Cell, exc: BaseException | None) -> None:
-        if exc is not None:
-            status[cell.key] = "failed"
-            errors[cell.key] = f"{type(exc).__name__}: {exc}"
-            reporter.advance("cells", tally.end(False))
+        key = cell.key
+        if key in errors:
+            status[key] = "failed"
+        elif key in outcome.rerun or (key in outcome.ran and key in had_results):
+            status[key] = "rerun"
         else:
-            errors.pop(cell.key, None)
-            reporter.advance("cells", {**tally.end(True), **_zero_shot_rmse(out, cell)})
-
-    datasets = _load_datasets(todo)
-    reporter.start("cells", len(todo))
-    _run_cells(todo, out, runner, datasets, done)
-    reporter.end("cells")
-
-
-def _lost(
-    out: Path, cells: Sequence[Cell], status: dict[str, CellStatus]
-) -> list[tuple[Cell, str]]:
-    """The cells counted as done (skipped, ran or rerun) that are no longer finished, each
-    with why."""
-    lost = []
-    for cell in cells:
-        if status[cell.key] != "failed":
-            problem = finished_problem(out, cell)
-            if problem is not None:
-                lost.append((cell, problem))
-    return lost
+            status[key] = "ran" if key in outcome.ran else "skipped"
+    return status, errors
 
 
 def _analyse(
@@ -383,11 +284,7 @@ def _analyse(
     yardstick: str = "labels",
 ) -> CompareResult:
     """Analyse the finished cells and write every output of the comparison, ranked against
-    ``yardstick``; a cell counted as done that is no longer finished is failed, never left
-    out of the tables unsaid."""
-    for cell, problem in _lost(out, cells, status):
-        status[cell.key] = "failed"
-        errors[cell.key] = f"its run folder changed after it finished: {problem}"
+    ``yardstick``."""
     finished = [c for c in cells if status[c.key] != "failed"]
     table = summary_table(out, finished)
     if finished:
@@ -406,3 +303,17 @@ def _analyse(
         out, cells, status, errors, table, divergence, best, files, paired,
         sensitivity, selection, ranks,
     )  # fmt: skip
+
+
+CELL_SPEC = GridSpec(
+    stage="cells",
+    job=_cell_job,
+    required=(*RunFolder.RESULT_FILES, RunFolder.SELECTION_INPUTS),
+    record=RunFolder.MANIFEST,
+    config_key="config",
+    provenance=_plugins_problem,
+    batch=_batch,
+    figures=_zero_shot_rmse,
+)
+"""A compare cell: a whole run folder (:func:`~dadyn.report.run_folder.write_run`, not
+rendered) and its selection inputs, its config and plugins in its manifest."""

@@ -29,6 +29,7 @@ from dadyn.compare.analyse import (
 from dadyn.compare.plan import FULL, Cell
 from dadyn.compare.sensitivity import sensitivity_metrics
 from dadyn.evaluate import COMPONENTS, metric_columns, metric_name
+from dadyn.execution.grid import CELLS_DIR
 from dadyn.report.tables import HEADERS, YARDSTICK_NAMES
 
 if TYPE_CHECKING:
@@ -276,7 +277,7 @@ def json_payload(
                 "point": dict(c.point),
                 "seed": c.seed,
                 "status": status[c.key],
-                "folder": str(Path("cells") / c.key),
+                "folder": str(Path(CELLS_DIR) / c.key),
             }
             for c in cells
         ],

@@ -22,6 +22,7 @@ from pydantic import ValidationError
 
 from dadyn.config_file import ConfigFileError, apply_overrides, validation_message
 from dadyn.errors import DadynError, validation_issues
+from dadyn.execution.grid import cell_folder
 from dadyn.experiment import ExperimentConfig, resolve_config
 from dadyn.names import safe_name
 from dadyn.registry import PluginConfigError, registry
@@ -168,8 +169,9 @@ def is_ablation(variant: str) -> bool:
 
 
 def cell_dir(out: Path, cell: Cell) -> Path:
-    """Where a cell's run folder lies in the comparison folder ``out``."""
-    return out / "cells" / cell.key
+    """Where a cell's run folder lies in the comparison folder ``out``
+    (:func:`dadyn.execution.grid.cell_folder`)."""
+    return cell_folder(out, cell.key).path
 
 
 def _unique(names: Sequence[str], what: str) -> tuple[str, ...]:
@@ -310,6 +312,19 @@ def _renamed(data: dict[str, Any], key: str, text: str) -> None:
         comp["params"] = {}
 
 
+def _component(
+    base: Mapping[str, Any], key: str, name: str, params: Mapping[str, Mapping[str, Any]]
+) -> dict[str, Any]:
+    """A cell's ``aligner`` or ``encoder``: plugin ``name`` with the base config's parameters
+    when the base names the same plugin (a preset's or a config file's), then the grid's
+    ``aligners.<name>.<param>`` / ``encoders.<name>.<param>`` on top; another plugin starts
+    from its own defaults."""
+    comp = base.get(key)
+    same = isinstance(comp, Mapping) and comp.get("name") == name
+    start = dict(comp.get("params") or {}) if same else {}
+    return {"name": name, "params": {**start, **params.get(name, {})}}
+
+
 def _cell_config(
     grid: CompareGrid,
     aligner: str,
@@ -319,8 +334,8 @@ def _cell_config(
     point: Sequence[tuple[str, str]] = (),
 ) -> ExperimentConfig:
     data = json.loads(json.dumps(dict(grid.base), default=str))
-    data["aligner"] = {"name": aligner, "params": dict(grid.aligner_params.get(aligner, {}))}
-    data["encoder"] = {"name": encoder, "params": dict(grid.encoder_params.get(encoder, {}))}
+    data["aligner"] = _component(data, "aligner", aligner, grid.aligner_params)
+    data["encoder"] = _component(data, "encoder", encoder, grid.encoder_params)
     data["seed"] = seed
     for key, text in point:
         _renamed(data, key, text)

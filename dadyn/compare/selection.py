@@ -2,7 +2,7 @@
 scores of its zero-shot model, the true target error next to them, and how well each score
 ranks the cells.
 
-Each cell's run keeps what the scores need in :data:`SELECTION_FILE` (its
+Each cell's run keeps what the scores need in ``selection_inputs.npz`` (its
 ``Results.selection_inputs``): every row's predictions on the source's validation windows and on
 the target's training windows, with those windows' inputs and latents and the source labels.
 """
@@ -23,10 +23,9 @@ from dadyn.errors import DadynError
 from dadyn.evaluate import YARDSTICKS, metric_name
 from dadyn.experiment import ZERO_SHOT
 from dadyn.progress import NullReporter, Reporter
+from dadyn.run_folder import RunFolder
 from dadyn.selection import DIAGNOSTICS, RANK_COLUMNS, SCORES, model_scores, rank_scores
 
-SELECTION_FILE = "selection_inputs.npz"
-"""A cell's selection inputs, beside its run files; written before its completion marker."""
 SELECTION_MODEL = ZERO_SHOT
 """The model the scores rank: the row that sees no target label."""
 TRUTH = "target_rmse_vx"
@@ -55,12 +54,12 @@ RANKED_OVER = {
 
 
 def write_selection_inputs(arrays: Mapping[str, np.ndarray], folder: Path) -> Path:
-    """Write ``arrays`` (``Results.selection_inputs``) into ``folder`` as :data:`SELECTION_FILE`."""
+    """Write ``arrays`` (``Results.selection_inputs``) into ``folder`` as its
+    ``selection_inputs.npz``, before its completion marker."""
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
     folder.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(folder / SELECTION_FILE, buf.getvalue(), force=True)
-    return folder / SELECTION_FILE
+    return atomic_write_bytes(RunFolder(folder).selection_inputs, buf.getvalue(), force=True)
 
 
 def model_fingerprint(arrays: Mapping[str, np.ndarray], model: str) -> str:
@@ -83,7 +82,7 @@ def model_fingerprint(arrays: Mapping[str, np.ndarray], model: str) -> str:
 
 def _truth(folder: Path, model: str) -> dict[str, float]:
     """``model``'s RMSE vx against each yardstick (NaN for one the cell did not score)."""
-    table = pd.read_csv(folder / "results.csv")
+    table = pd.read_csv(RunFolder(folder).results_csv)
     row = table[table["model"] == model]
     return {
         truth_column(y): float(row[col].iloc[0])
@@ -110,7 +109,7 @@ def selection_table(
     rows = []
     for cell in cells:
         folder = cell_dir(out, cell)
-        with np.load(folder / SELECTION_FILE) as npz:
+        with np.load(RunFolder(folder).selection_inputs) as npz:
             arrays = {k: npz[k] for k in npz.files}
         try:
             scores = model_scores(arrays, model, seed=cell.seed)
@@ -139,9 +138,12 @@ def selection_ranks(table: pd.DataFrame, yardstick: str = "labels") -> pd.DataFr
 
     A model is a non-empty :data:`MODEL_ID`, ranked at its first cell (a cell without an id
     counts on its own). A combination whose cells hold, seed by seed, the same models as an
-    earlier combination's is the same configuration trained again, and counts once.
+    earlier combination's is the same configuration trained again, and counts once. When no
+    cell has the model (its rows leave it out), there is nothing to rank: no ranks.
     """
     truth = truth_column(yardstick)
+    if (table[MODEL_ID].fillna("") == "").all():
+        table = table.iloc[:0]
     if table[truth].isna().all() and not table.empty:
         raise DadynError(
             f"no cell scored its zero-shot model against the {yardstick}: the target's test "

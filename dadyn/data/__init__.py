@@ -7,8 +7,9 @@ The names below are imported on first use, so that importing one submodule (e.g.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from dadyn.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from dadyn.data.fused_labels import fused_labels, labels_from_table
@@ -78,15 +79,4 @@ __all__ = [
     "write_recording",
 ]
 
-
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'dadyn.data' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

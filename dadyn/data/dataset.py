@@ -1,13 +1,19 @@
-"""The transfer dataset: both robots' recordings split, scaled and cut into windows.
+"""The transfer dataset: the robots' recordings split, scaled and cut into windows.
 
 Splits follow the recordings' split hints, never single windows (windows of one run overlap).
 A scaler plugin (:mod:`dadyn.data.scaler`, by default ``zscore``: each robot standardised by
 its own training statistics) is fitted on the training recordings' features only and gives
 each robot its feature map and label divisor.
+
+A run may have several source robots: the first is the dataset's ``source`` (domain 0), the
+target is domain 1, and each further source (``extra_sources``) is domain 2, 3, ... Each
+source keeps its own windows and its own scaling, fitted with the target by the same scaler
+(``fit(source_k, target)``), which must scale the target alike for every source.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -41,13 +47,26 @@ class DomainData:
 
 @dataclass
 class TransferDataset:
-    """Source (domain 0) and target (domain 1) data, ready for training."""
+    """Source (domain 0) and target (domain 1) data, and any further sources (domains 2, 3,
+    ...), ready for training."""
 
     source: DomainData
     target: DomainData
     window: WindowConfig
     scaler: str = "zscore"
-    """The scaler plugin that fitted both robots' scalings."""
+    """The scaler plugin that fitted the robots' scalings."""
+    extra_sources: tuple[DomainData, ...] = ()
+    """The source robots beyond ``source``, in the config's order (domains 2, 3, ...)."""
+
+    @property
+    def sources(self) -> tuple[DomainData, ...]:
+        """Every source robot: ``source``, then ``extra_sources``."""
+        return (self.source, *self.extra_sources)
+
+    @property
+    def domains(self) -> tuple[DomainData, ...]:
+        """Every robot, indexed by its domain: source, target, then the further sources."""
+        return (self.source, self.target, *self.extra_sources)
 
     @property
     def n_features(self) -> int:
@@ -99,35 +118,57 @@ def _by_split(recordings: list[Recording], robot: str) -> dict[str, list[Recordi
     return out
 
 
+@dataclass(frozen=True)
+class RobotRecordings:
+    """A further source robot as :func:`build_dataset` takes it: its display name, its
+    recordings and its descriptor (None: the scaler gets none)."""
+
+    name: str
+    recordings: list[Recording]
+    descriptor: RobotDescriptor | None = None
+
+
 def _scalings(
     scaler: Scaler | str,
     feats: dict[int, dict[str, list[np.ndarray]]],
     groups: dict[int, dict[str, list[Recording]]],
     names: dict[int, str],
     f_names: list[str],
-    descriptors: tuple[RobotDescriptor, RobotDescriptor] | None,
+    descriptors: dict[int, RobotDescriptor | None],
 ) -> tuple[str, dict[int, Scaling]]:
+    """Each domain's scaling: the source's and the target's from one ``fit``, each further
+    source's from its own ``fit`` with the target, which must give the target the same."""
     if isinstance(scaler, str):
         from dadyn.registry import registry
 
         scaler = registry("scalers").create(scaler)
-    inputs = [
-        ScalerInput(
+    inputs = {
+        d: ScalerInput(
             names[d],
             tuple(f_names),
             {r.recording_id: x for r, x in zip(groups[d]["train"], feats[d]["train"], strict=True)},
-            None if descriptors is None else descriptors[d],
+            descriptors[d],
         )
-        for d in (0, 1)
-    ]
+        for d in groups
+    }
     src, tgt = scaler.fit(inputs[0], inputs[1])
-    for d, fitted in enumerate((src, tgt)):
-        if fitted.n_features != len(f_names):
+    fitted = {0: src, 1: tgt}
+    for d in sorted(groups)[2:]:
+        fitted[d], again = scaler.fit(inputs[d], inputs[1])
+        if not again.equals(tgt):
+            raise DadynError(
+                f"scaler {scaler.name!r} scales the target {names[1]!r} by the source's data "
+                f"(differently beside {names[0]!r} and {names[d]!r}), so it cannot scale several "
+                "sources: give --scaler zscore, or similarity with "
+                "scaler.params.standardise=per-robot (each robot scaled by its own data)"
+            )
+    for d, scaling in fitted.items():
+        if scaling.n_features != len(f_names):
             raise DadynError(
                 f"scaler {scaler.name!r} gave robot {names[d]!r} a scaling of "
-                f"{fitted.n_features} features, expected {len(f_names)}"
+                f"{scaling.n_features} features, expected {len(f_names)}"
             )
-    return scaler.name, {0: src, 1: tgt}
+    return scaler.name, fitted
 
 
 def build_dataset(
@@ -139,41 +180,52 @@ def build_dataset(
     source_name: str = "source",
     target_name: str = "target",
     descriptors: tuple[RobotDescriptor, RobotDescriptor] | None = None,
+    extra_sources: Sequence[RobotRecordings] = (),
 ) -> TransferDataset:
     """Split, scale (a ``scaler`` plugin or its name, fitted on the training recordings'
-    features only) and window both robots' recordings.
+    features only) and window the robots' recordings.
 
-    ``descriptors`` (source, target) are handed to the scaler (``similarity`` needs them).
+    ``descriptors`` (source, target) are handed to the scaler (``similarity`` needs them);
+    ``extra_sources`` are further source robots (domains 2, 3, ...), each with its own.
     """
     window = window or WindowConfig()
     groups = {0: _by_split(source, source_name), 1: _by_split(target, target_name)}
     names = {0: source_name, 1: target_name}
+    robot_descriptors: dict[int, RobotDescriptor | None] = {
+        d: None if descriptors is None else descriptors[d] for d in (0, 1)
+    }
+    for d, extra in enumerate(extra_sources, start=2):
+        groups[d] = _by_split(extra.recordings, extra.name)
+        names[d] = extra.name
+        robot_descriptors[d] = extra.descriptor
     fins = {
         d: {count_fins(r.table.columns) for rs in g.values() for r in rs} for d, g in groups.items()
     }
     for d, counts in fins.items():
         if len(counts) != 1:
             raise DadynError(f"robot {names[d]!r}: recordings disagree on fin count {counts}")
-    n_src, n_tgt = fins[0].pop(), fins[1].pop()
     per_fin = {
         d: {"fin_freq" not in r.table.columns for rs in g.values() for r in rs}
         for d, g in groups.items()
     }
-    f_src = feature_names(n_src, per_fin_freq=per_fin[0].pop())
-    f_tgt = feature_names(n_tgt, per_fin_freq=per_fin[1].pop())
-    if f_src != f_tgt:
-        only_src = sorted(set(f_src) - set(f_tgt))
-        only_tgt = sorted(set(f_tgt) - set(f_src))
-        raise DadynError(
-            f"robots {source_name!r} and {target_name!r} have different feature sets: "
-            f"only {source_name}: {only_src}; only {target_name}: {only_tgt}. "
-            "Map them onto one fin layout first."
-        )
+    n_fins = {d: counts.pop() for d, counts in fins.items()}
+    f_names = {d: feature_names(n_fins[d], per_fin_freq=per_fin[d].pop()) for d in groups}
+    for d in sorted(groups)[1:]:
+        first = 0 if d == 1 else d
+        if f_names[first] != f_names[1]:
+            only_first = sorted(set(f_names[first]) - set(f_names[1]))
+            only_target = sorted(set(f_names[1]) - set(f_names[first]))
+            raise DadynError(
+                f"robots {names[first]!r} and {target_name!r} have different feature sets: "
+                f"only {names[first]}: {only_first}; only {target_name}: {only_target}. "
+                "Map them onto one fin layout first."
+            )
+    f_src = f_names[0]
     feats = {d: {s: [features(r.table) for r in g[s]] for s in SPLITS} for d, g in groups.items()}
-    scaler_name, scalings = _scalings(scaler, feats, groups, names, f_src, descriptors)
-    acts = action_slice(n_src)
+    scaler_name, scalings = _scalings(scaler, feats, groups, names, f_src, robot_descriptors)
+    acts = action_slice(n_fins[0])
     domains: dict[int, DomainData] = {}
-    for d in (0, 1):
+    for d in groups:
         splits = {
             s: make_window_set(
                 [scalings[d].features(f).astype(np.float32) for f in feats[d][s]],
@@ -190,4 +242,5 @@ def build_dataset(
         tracks = {r.recording_id: _track_columns(r) for r in groups[d]["test"]}
         kept = {rid: t for rid, t in tracks.items() if t is not None}
         domains[d] = DomainData(names[d], d, splits, scalings[d], f_src, kept)
-    return TransferDataset(domains[0], domains[1], window, scaler_name)
+    extras = tuple(domains[d] for d in sorted(domains)[2:])
+    return TransferDataset(domains[0], domains[1], window, scaler_name, extras)

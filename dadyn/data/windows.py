@@ -13,22 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import torch
-from pydantic import BaseModel, Field
 
+from dadyn.data.window_config import WindowConfig
 from dadyn.errors import DadynError
-from dadyn.plugin import CONFIG_RULES
-
-
-class WindowConfig(BaseModel):
-    """How windows are cut (in samples)."""
-
-    model_config = CONFIG_RULES
-
-    length: int = Field(default=50, gt=1, description="samples per window T")
-    stride: int = Field(default=5, gt=0, description="samples between window starts")
-    horizon: int = Field(
-        default=10, gt=0, description="samples from x_t to the next window x_{t+1}"
-    )
 
 
 @dataclass

@@ -11,18 +11,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 from sklearn.linear_model import RidgeCV
-from sklearn.pipeline import make_pipeline
+from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from dadyn.data.windows import WindowSet
 from dadyn.experiment.context import RowContext
+from dadyn.experiment.row_graph import RowGraph, Weights
 from dadyn.experiment.rows import FittedRow, RowSpec
 from dadyn.experiment.yaw_rate import last_gyro
+from dadyn.models.si_heads import ConstantHead, FlatAffineHead, probe_head
 
 GYRO = "gyro"
 MEAN = "mean"
@@ -56,12 +59,21 @@ class MeanRow(RowSpec):
     """The mean label of ``trains_on``'s labelled training windows, for every window."""
 
     def fit(self, ctx: RowContext) -> FittedRow:
-        mean = _labels(ctx, [ws.labelled() for ws in ctx.windows(self.trains_on, "train")])
-        mean = mean.mean(axis=0).astype(np.float32)
+        mean = self._mean(ctx)
         return FittedRow(
             predict=lambda ws: np.tile(mean, (len(ws), 1)),
             stats={f"mean_{c}": float(v) for c, v in zip(("vx", "vy", "wz"), mean, strict=True)},
         )
+
+    def _mean(self, ctx: RowContext) -> np.ndarray:
+        mean = _labels(ctx, [ws.labelled() for ws in ctx.windows(self.trains_on, "train")])
+        return mean.mean(axis=0).astype(np.float32)
+
+    has_graph: ClassVar[bool] = True
+
+    def graph(self, ctx: RowContext, weights: Weights, stats: Mapping[str, float]) -> RowGraph:
+        value = self._mean(ctx).astype(np.float64) * ctx.label_scales["target"]
+        return RowGraph(ConstantHead(value).eval(), "none")
 
 
 @dataclass(frozen=True)
@@ -70,11 +82,24 @@ class RidgeRow(RowSpec):
     fitted on ``trains_on``'s labelled training windows; the penalty per component from
     :data:`RIDGE_ALPHAS` by efficient leave-one-out (scikit-learn's ``RidgeCV``)."""
 
-    def fit(self, ctx: RowContext) -> FittedRow:
+    def _fitted(self, ctx: RowContext) -> Pipeline:
         windows = [ws.labelled() for ws in ctx.windows(self.trains_on, "train")]
         x = np.concatenate([ws.x().flatten(1).numpy() for ws in windows]).astype(np.float64)
         model = make_pipeline(StandardScaler(), RidgeCV(alphas=RIDGE_ALPHAS, alpha_per_target=True))
-        model.fit(x, _labels(ctx, windows))
+        return model.fit(x, _labels(ctx, windows))
+
+    has_graph: ClassVar[bool] = True
+
+    def graph(self, ctx: RowContext, weights: Weights, stats: Mapping[str, float]) -> RowGraph:
+        model = self._fitted(ctx)
+        scaler, ridge = model[0], model[-1]
+        head = probe_head(
+            scaler.mean_, scaler.scale_, ridge.coef_, ridge.intercept_, ctx.label_scales["target"]
+        )
+        return RowGraph(FlatAffineHead(head).eval(), "none")
+
+    def fit(self, ctx: RowContext) -> FittedRow:
+        model = self._fitted(ctx)
         alphas = np.atleast_1d(model[-1].alpha_)
 
         def predict(ws: WindowSet) -> np.ndarray:

@@ -4,13 +4,19 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field, model_validator
+from pydantic import (
+    BaseModel,
+    Field,
+    SerializerFunctionWrapHandler,
+    model_serializer,
+    model_validator,
+)
 
-from dadyn.data.windows import WindowConfig
-from dadyn.folder_robot import validate_robot_params
+from dadyn.data.window_config import WindowConfig
+from dadyn.errors import DadynError
 from dadyn.plugin import CONFIG_RULES
 from dadyn.registry import PluginConfigError, UnknownPluginError, registry
-from dadyn.train import TrainConfig
+from dadyn.train_config import TrainConfig
 
 
 class Component(BaseModel):
@@ -59,16 +65,41 @@ class ExperimentConfig(BaseModel):
 
     model_config = CONFIG_RULES
 
-    source: Component = Component(name="ucat")
-    target: Component = Component(name="microcat")
-    encoder: Component = Component(name="cnn")
+    source: Component = Field(
+        default=Component(name="ucat"),
+        description="the robot whose labels train the models: a dadyn.robots plugin, a robot "
+        "folder (robot.toml and recordings) or the twin of either (twin:REF); --source given "
+        "again names one more source robot each time (extra_sources)",
+    )
+    extra_sources: list[Component] = Field(
+        default_factory=list,
+        description="more source robots beside source, each named as source is: every row "
+        "that trains on the source trains on all of them, each robot with its own scaling and "
+        "its own autoencoder decoder (left out of the config when empty)",
+    )
+    target: Component = Field(
+        default=Component(name="microcat"),
+        description="the robot the models are transferred to and scored on: a dadyn.robots "
+        "plugin, a robot folder or the twin of either (twin:REF)",
+    )
+    encoder: Component = Field(
+        default=Component(name="cnn"),
+        description="the autoencoder's encoder of the windows (a dadyn.encoders plugin)",
+    )
     baseline_encoder: Component = Field(
         default=PAPER_REGRESSOR,
         description="the supervised baselines' encoder, followed by one linear layer to "
         "(vx, vy, wz); by default the paper's regressor",
     )
-    aligner: Component = Component(name="mmd")
-    probe: Component = Component(name="linear")
+    aligner: Component = Field(
+        default=Component(name="mmd"),
+        description="what aligns the two robots' latents in training (a dadyn.aligners "
+        "plugin; none: no alignment)",
+    )
+    probe: Component = Field(
+        default=Component(name="linear"),
+        description="the read-out from the latents to (vx, vy, wz) (a dadyn.probes plugin)",
+    )
     window: WindowConfig = WindowConfig()
     scaler: Component = Field(
         default=Component(name="zscore"),
@@ -96,7 +127,33 @@ class ExperimentConfig(BaseModel):
         description="the table's rows: a row set (dadyn.rows plugin: paper, few-shot, "
         "baselines, all) or several joined by commas, e.g. paper,baselines",
     )
-    seed: int = Field(default=0, ge=0)
+    seed: int = Field(
+        default=0,
+        ge=0,
+        description="the seed of the run: initial weights, batch order, label budgets",
+    )
+
+    @property
+    def sources(self) -> list[Component]:
+        """Every source robot: ``source``, then ``extra_sources``."""
+        return [self.source, *self.extra_sources]
+
+    @model_serializer(mode="wrap")
+    def _one_source_as_before(self, handler: SerializerFunctionWrapHandler) -> dict[str, Any]:
+        """Leave ``extra_sources`` out while it is empty, so that a one-source config dumps
+        (``config.json``, run-folder names, compare cells, checkpoints) as before the key."""
+        out: dict[str, Any] = handler(self)
+        if not self.extra_sources:
+            out.pop("extra_sources", None)
+        return out
+
+    @model_validator(mode="after")
+    def _distinct_sources(self) -> ExperimentConfig:
+        """Refuse source robots that cannot train together (:func:`source_problem`)."""
+        problem = source_problem(self)
+        if problem is not None:
+            raise ValueError(problem)
+        return self
 
     @model_validator(mode="before")
     @classmethod
@@ -117,6 +174,33 @@ class ExperimentConfig(BaseModel):
             raise ValueError(f"scaling={old[0]!r} with label_scale={old[1]!r} has no scaler")
         data["scaler"] = _LEGACY_SCALERS[old]
         return data
+
+
+def _source_key(index: int) -> str:
+    """The config key of source robot ``index`` (0: ``source``)."""
+    return "source" if index == 0 else f"extra_sources.{index - 1}"
+
+
+def source_problem(config: ExperimentConfig) -> str | None:
+    """Why ``config``'s source robots cannot train together (None: they can): a robot named
+    twice among them, or, with several, one that is the target (same name and parameters),
+    whose labels would reach the rows that must not see the target's."""
+    sources = config.sources
+    for i, comp in enumerate(sources):
+        first = sources.index(comp)
+        if first < i:
+            return (
+                f"{_source_key(i)} ({comp.name!r}) is the robot {_source_key(first)} already "
+                "names: give each source robot once"
+            )
+    if len(sources) > 1 and config.target in sources:
+        i = sources.index(config.target)
+        return (
+            f"{_source_key(i)} ({config.target.name!r}) is the target robot: with several "
+            "sources none may be the target (its labels would train the label-free rows); drop "
+            "it, or give it other data (e.g. its twin, twin:REF)"
+        )
+    return None
 
 
 _LEGACY = {"scaling": "per-robot", "label_scale": "si"}
@@ -143,8 +227,10 @@ a component the user names more often (``encoder``)."""
 
 
 def _validate(key: str, comp: Component) -> Any:
-    group = COMPONENT_GROUPS[key]
+    group = COMPONENT_GROUPS.get(key, "robots")
     if group == "robots":
+        from dadyn.folder_robot import validate_robot_params
+
         return validate_robot_params(comp.name, comp.params, loc=key)
     try:
         return registry(group).validate_params(comp.name, comp.params, loc=key)
@@ -166,11 +252,15 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
     PluginError
         An unknown or broken plugin (``baseline_encoder: unknown encoders plugin 'x'; ...``
         for the baselines' encoder).
+    DadynError
+        Source robots that are the same once their defaults are filled in
+        (:func:`source_problem`).
     """
     resolved: dict[str, Component] = {}
     errors: list[str] = []
-    for key in COMPONENT_GROUPS:
-        comp: Component = getattr(config, key)
+    keyed = [(key, getattr(config, key)) for key in COMPONENT_GROUPS]
+    keyed += [(_source_key(i + 1), comp) for i, comp in enumerate(config.extra_sources)]
+    for key, comp in keyed:
         try:
             cfg = _validate(key, comp)
         except PluginConfigError as exc:
@@ -185,4 +275,9 @@ def resolve_config(config: ExperimentConfig) -> ExperimentConfig:
     from dadyn.experiment.row_set import resolve_rows
 
     resolve_rows(config.rows)
-    return config.model_copy(update=resolved)
+    extras = [resolved.pop(_source_key(i + 1)) for i in range(len(config.extra_sources))]
+    out = config.model_copy(update={**resolved, "extra_sources": extras})
+    problem = source_problem(out)
+    if problem is not None:
+        raise DadynError(f"invalid experiment config: {problem}")
+    return out

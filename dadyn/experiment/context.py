@@ -38,7 +38,8 @@ def build_autoencoder(
     config: ExperimentConfig, data: TransferDataset
 ) -> tuple[Autoencoder, Aligner]:
     """The untrained autoencoder and aligner of ``config``, initialised under torch seed
-    ``config.seed`` (encoder, then aligner, then decoders and dynamics head)."""
+    ``config.seed`` (encoder, then aligner, then decoders and dynamics head): one decoder per
+    robot, by domain (source, target, then any further sources)."""
     torch.manual_seed(config.seed)
     encoder = registry("encoders").create(
         config.encoder.name,
@@ -51,7 +52,7 @@ def build_autoencoder(
     )
     model = Autoencoder(
         encoder,
-        n_domains=2,
+        n_domains=len(data.domains),
         window=config.window.length,
         n_features=data.n_features,
         action_dim=data.action_dim,
@@ -78,7 +79,7 @@ class RowContext:
     config
         The resolved experiment config.
     data
-        Both robots' windows.
+        The robots' windows.
     reporter
         Where training progress goes.
     label_scales
@@ -102,43 +103,48 @@ class RowContext:
         default_factory=dict, repr=False
     )
 
+    def robots(self, domain: Domain) -> tuple[DomainData, ...]:
+        """The robots of a role: every source robot (``source``, then ``extra_sources``), or
+        the target."""
+        return self.data.sources if domain == "source" else (self.data.target,)
+
     def windows(self, domains: Sequence[Domain], split: str) -> list[WindowSet]:
-        """Each named robot's windows of ``split`` as the rows train on them, in the order
-        named: with ``head.wz_from=gyro-residual`` their wz labels are the residual from the
-        gyro (:func:`~dadyn.experiment.yaw_rate.residual_windows`)."""
-        sets = [getattr(self.data, d).splits[split] for d in domains]
+        """Each named role's windows of ``split`` as the rows train on them, in the order
+        named, one set per robot (every source robot's for ``"source"``): with
+        ``head.wz_from=gyro-residual`` their wz labels are the residual from the gyro
+        (:func:`~dadyn.experiment.yaw_rate.residual_windows`)."""
+        robots = [dom for d in domains for dom in self.robots(d)]
+        sets = [dom.splits[split] for dom in robots]
         if self.config.head.wz_from != "gyro-residual":
             return sets
-        return [
-            residual_windows(getattr(self.data, d), ws) for d, ws in zip(domains, sets, strict=True)
-        ]
+        return [residual_windows(dom, ws) for dom, ws in zip(robots, sets, strict=True)]
 
     def domain(self, windows: WindowSet) -> DomainData:
         """The robot ``windows`` come from."""
-        return self.data.source if windows.domain == 0 else self.data.target
+        return self.data.domains[windows.domain]
 
     def labelled(self, domain: Domain, split: str) -> int:
-        """How many of ``domain``'s ``split`` windows have a label (under the run's budget)."""
-        (ws,) = self.windows([domain], split)
-        return len(ws.labelled())
+        """How many of ``domain``'s ``split`` windows have a label (under the run's budget),
+        over all its robots."""
+        return sum(len(ws.labelled()) for ws in self.windows([domain], split))
 
     def divisor(self, windows: WindowSet) -> torch.Tensor:
         """The label divisor of the robot ``windows`` come from."""
-        return torch.from_numpy(self.label_scales["source" if windows.domain == 0 else "target"])
+        return torch.from_numpy(self.domain(windows).scaling.label_scale)
 
     def checkpoint(self, stage: str) -> StageCheckpoint | None:
         """The checkpoint of training stage ``stage``, when the run keeps checkpoints."""
         return None if self.checkpoints is None else self.checkpoints.stage(stage)
 
     def autoencoder(self) -> TrainedAutoencoder:
-        """The autoencoder trained on both robots' training windows (trained on first call)."""
+        """The autoencoder trained on every robot's training windows (trained on first call)."""
         if self.trained is None:
             model, aligner = build_autoencoder(self.config, self.data)
-            src, tgt = self.windows(("source", "target"), "train")
+            *srcs, tgt = self.windows(("source", "target"), "train")
             history = train_autoencoder(
                 model,
                 aligner,
-                src,
+                srcs[0] if len(srcs) == 1 else srcs,
                 tgt,
                 self.config.train,
                 seed=self.config.seed,
@@ -150,12 +156,16 @@ class RowContext:
         return self.trained
 
     def latents(self, domain: Domain, split: str) -> tuple[np.ndarray, np.ndarray]:
-        """Frozen latents of ``domain``'s labelled ``split`` windows, and their labels divided
-        by the robot's label scale."""
+        """Frozen latents of ``domain``'s labelled ``split`` windows (every source robot's,
+        in order, for ``"source"``), and their labels divided by each robot's label scale."""
         key = (domain, split)
         if key not in self._latents:
-            (ws,) = self.windows([domain], split)
-            lab = ws.labelled()
             encoder = self.autoencoder().model.encoder
-            self._latents[key] = encode(encoder, lab), (lab.y() / self.divisor(ws)).numpy()
+            pairs = [(ws, ws.labelled()) for ws in self.windows([domain], split)]
+            kept = [(ws, lab) for ws, lab in pairs if len(lab)] or pairs[:1]
+            z = [encode(encoder, lab) for _, lab in kept]
+            y = [(lab.y() / self.divisor(ws)).numpy() for ws, lab in kept]
+            self._latents[key] = (
+                (z[0], y[0]) if len(kept) == 1 else (np.concatenate(z), np.concatenate(y))
+            )
         return self._latents[key]

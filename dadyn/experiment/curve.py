@@ -3,14 +3,14 @@
 A curve is a grid of runs, one per budget × seed (:func:`plan_curve`), each the run of
 ``dadyn run --target-minutes M --seed k``. Each cell's table is kept under
 ``<out>/cells/<key>/`` with the config it ran under and, written last, the completion marker
-of a compare cell (:data:`~dadyn.integrity.COMPLETE_FILE`, each file's SHA-256). A rerun skips
-the cells whose config is unchanged and whose files are those the marker vouches for; the
-others run again, with a line saying why (:func:`run_curve`).
+(:class:`~dadyn.run_folder.RunFolder`'s names; each file's SHA-256). The cells run through
+the grid runner of ``dadyn compare`` (:mod:`dadyn.execution.grid`, its one completion rule):
+a rerun skips the cells whose config is unchanged and whose files are those the marker vouches
+for; the others run again, with a line saying why (:func:`run_curve`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
-from dadyn.atomic import atomic_write_text
+from dadyn.atomic import atomic_path, atomic_write_text
 from dadyn.errors import DadynError
 from dadyn.evaluate import (
     METRIC_COLUMNS,
@@ -29,13 +29,15 @@ from dadyn.evaluate import (
     require_yardstick,
     yardsticks_of,
 )
-from dadyn.execution import DEFAULT_EXECUTOR, Executor, Tally, create_executor
+from dadyn.execution import DEFAULT_EXECUTOR, create_executor
+from dadyn.execution.grid import GridSpec, cell_folder, run_grid
 from dadyn.experiment.budget import check_budgets
 from dadyn.experiment.config import ExperimentConfig, TargetLabels, resolve_config
 from dadyn.experiment.rows import TARGET_ONLY
 from dadyn.experiment.run import load_dataset, run_experiment
-from dadyn.integrity import COMPLETE_FILE, marker_problem, warn_changed, write_marker
+from dadyn.integrity import write_marker
 from dadyn.progress import NullReporter, Reporter
+from dadyn.run_folder import RunFolder
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -100,12 +102,9 @@ def check_curve_budgets(cells: Sequence[CurveCell]) -> None:
         check_budgets(cell.config, data)
 
 
-CELL_FILES: tuple[str, ...] = ("results.csv", "budget.json", "config.json")
-"""What a finished curve cell holds besides its completion marker."""
-
-
-def _table_problem(path: Path) -> str | None:
+def _table_problem(folder: RunFolder) -> str | None:
     """Why a cell's ``results.csv`` is not a table of models and numbers; None when it is."""
+    path = folder.results_csv
     try:
         table = pd.read_csv(path)
     except (OSError, UnicodeDecodeError, ValueError) as exc:
@@ -122,77 +121,35 @@ def _table_problem(path: Path) -> str | None:
     return None
 
 
-def _files_problem(folder: Path) -> str | None:
-    """Why a curve cell's folder is not complete with unchanged files and a table of numbers
-    (None when it is): the completion rule of a compare cell
-    (:func:`~dadyn.integrity.marker_problem` over :data:`CELL_FILES`), then its table."""
-    return marker_problem(folder, CELL_FILES) or _table_problem(folder / "results.csv")
-
-
-def cell_problem(out: Path, cell: CurveCell) -> str | None:
-    """Why ``cell`` is not finished under ``out``, in words (None when it is): its files
-    unchanged and its table one of numbers, and the config it ran under the cell's."""
-    folder = out / "cells" / cell.key
-    problem = _files_problem(folder)
-    if problem is not None:
-        return problem
-    try:
-        config = json.loads((folder / "config.json").read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return f"{folder / 'config.json'} cannot be read"
-    if config != cell.config_json():
-        return f"{folder / 'config.json'} holds another config"
-    return None
-
-
 def _run_cell(config_json: dict[str, Any], folder: str) -> None:
-    """Run one cell and write its table, budget and config into ``folder``, then its
-    completion marker."""
+    """Run one cell and write its table, budget and config into ``folder``, atomically, then
+    its completion marker."""
     config = ExperimentConfig.model_validate(config_json)
-    out = Path(folder)
-    if out.is_dir():
-        (out / COMPLETE_FILE).unlink(missing_ok=True)
+    cell = RunFolder(Path(folder))
+    cell.complete_marker.unlink(missing_ok=True)
     res = run_experiment(config)
-    out.mkdir(parents=True, exist_ok=True)
+    cell.path.mkdir(parents=True, exist_ok=True)
     summary = {k: res.dataset_summary[k] for k in ("label_budget", "skipped_rows")}
-    atomic_write_text(out / "results.csv", res.table.to_csv(index=False), force=True)
-    atomic_write_text(out / "budget.json", json.dumps(summary, indent=2) + "\n", force=True)
-    atomic_write_text(out / "config.json", json.dumps(config_json, indent=2) + "\n", force=True)
-    write_marker(out)
+    atomic_write_text(cell.results_csv, res.table.to_csv(index=False), force=True)
+    atomic_write_text(cell.budget, json.dumps(summary, indent=2) + "\n", force=True)
+    atomic_write_text(cell.config, json.dumps(config_json, indent=2) + "\n", force=True)
+    write_marker(cell.path)
+
+
+CELL_SPEC = GridSpec(
+    stage="curve",
+    job=_run_cell,
+    required=RunFolder.CURVE_CELL_FILES,
+    record=RunFolder.CONFIG,
+    content=_table_problem,
+)
+"""A curve cell for the grid runner (:mod:`dadyn.execution.grid`): its table, budget and
+config (:data:`~dadyn.run_folder.RunFolder.CURVE_CELL_FILES`), the table one of numbers, the
+config the cell's. The cells record no plugins, so ``provenance`` is not checked."""
 
 
 class CurveError(DadynError):
     """Cells of a curve that raised; the others ran and are kept for the rerun."""
-
-
-def _execute(
-    todo: Sequence[CurveCell],
-    out: Path,
-    runner: Executor,
-    reporter: Reporter,
-    failed: dict[str, str],
-) -> None:
-    """Run ``todo`` on the started ``runner`` as one ``curve`` stage, each cell that raises
-    recorded in ``failed``."""
-    tally = Tally(len(todo), runner.slots(len(todo)))
-
-    def ended(index: int, outcome: Any) -> None:
-        if isinstance(outcome, BaseException):
-            failed[todo[index].key] = f"{type(outcome).__name__}: {outcome}"
-        reporter.advance("curve", tally.end(not isinstance(outcome, BaseException)))
-
-    reporter.start("curve", len(todo))
-    jobs = [(c.config_json(), str(out / "cells" / c.key)) for c in todo]
-    runner.run(_run_cell, jobs, ended)
-    reporter.end("curve")
-
-
-def _lost(
-    out: Path, cells: Sequence[CurveCell], failed: dict[str, str]
-) -> list[tuple[CurveCell, str]]:
-    """The cells counted as done that are no longer finished, each with why."""
-    found = ((c, cell_problem(out, c)) for c in cells if c.key not in failed)
-    return [(c, p) for c, p in found if p is not None]
 
 
 def run_curve(
@@ -204,13 +161,15 @@ def run_curve(
     executor: str = DEFAULT_EXECUTOR,
     executor_params: Mapping[str, Any] | None = None,
 ) -> tuple[pd.DataFrame, int]:
-    """Run the cells not finished under ``out`` (:func:`cell_problem`) and gather every
-    cell's table: the ``curve.csv`` frame, and how many cells ran.
+    """Run the cells not finished under ``out`` (:func:`dadyn.execution.grid.cell_problem` of
+    :data:`CELL_SPEC`) and gather every cell's table: the ``curve.csv`` frame, and how many
+    cells ran.
 
-    The cells run on the ``executor`` plugin (``local``: in this process for one worker,
-    else in ``workers`` spawned processes, one torch thread each; ``ray``: Ray tasks, with
-    ``executor_params`` such as ``address``), which is refused before any cell trains when it
-    cannot be used. A finished cell whose files changed is run again with a
+    The cells run through the grid runner (:func:`dadyn.execution.grid.run_grid`) on the
+    ``executor`` plugin (``local``: in this process for one worker, else in ``workers``
+    spawned processes, one torch thread each; ``ray``: Ray tasks, with ``executor_params``
+    such as ``address``), which is refused before any cell trains when it cannot be used. A
+    finished cell whose files changed is run again with a
     :class:`~dadyn.integrity.CellChangedWarning`. After the last cell, every cell counted as
     done is checked again and one no longer finished is run once more. A cell that raises,
     or is still not finished, is reported (``failed`` in the progress) and the others go on;
@@ -219,30 +178,11 @@ def run_curve(
     reporter = reporter or NullReporter()
     runner = create_executor(executor, executor_params, workers=workers)
     check_curve_budgets(cells)
-    todo = []
-    for c in cells:
-        if cell_problem(out, c) is not None:
-            folder = out / "cells" / c.key
-            changed = _files_problem(folder) if (folder / COMPLETE_FILE).is_file() else None
-            if changed is not None:
-                warn_changed(c.key, changed)
-            todo.append(c)
-    failed: dict[str, str] = {}
-    ran = {c.key for c in todo}
-    with contextlib.ExitStack() as stack:
-        if todo:
-            stack.enter_context(runner)
-        _execute(todo, out, runner, reporter, failed)
-        lost = _lost(out, cells, failed)
-        if lost:
-            if not todo:
-                stack.enter_context(runner)
-            for c, problem in lost:
-                warn_changed(c.key, problem)
-            ran |= {c.key for c, _ in lost}
-            _execute([c for c, _ in lost], out, runner, reporter, failed)
-    for c, problem in _lost(out, cells, failed):
-        failed[c.key] = f"its folder changed after it finished: {problem}"
+    outcome = run_grid(CELL_SPEC, cells, out, runner, reporter)
+    failed = {
+        **outcome.failed,
+        **{k: f"its folder changed after it finished: {p}" for k, p in outcome.lost.items()},
+    }
     if failed:
         raise CurveError(
             f"{len(failed)} of {len(cells)} curve cells failed (the others are kept; rerun to "
@@ -250,9 +190,10 @@ def run_curve(
         )
     frames = []
     for c in cells:
-        table = pd.read_csv(out / "cells" / c.key / "results.csv")
+        table = pd.read_csv(cell_folder(out, c.key).results_csv)
         frames.append(table.assign(minutes=c.minutes, seed=c.seed))
     curve = pd.concat(frames, ignore_index=True)
+    ran = {*outcome.ran, *outcome.rerun}
     return curve[["model", "minutes", "seed", *present_metric_columns(curve)]], len(ran)
 
 
@@ -362,11 +303,12 @@ def curve_figure(summary: pd.DataFrame, yardstick: str = "labels") -> Figure:
 
 
 def plot_curve(summary: pd.DataFrame, out: Path, yardstick: str = "labels") -> list[Path]:
-    """``curve.png`` and ``curve.svg`` of :func:`curve_figure`."""
+    """``curve.png`` and ``curve.svg`` of :func:`curve_figure`, each written atomically."""
     fig = curve_figure(summary, yardstick)
     files = [out / "curve.png", out / "curve.svg"]
     for f in files:
-        fig.savefig(f, dpi=150)
+        with atomic_path(f, force=True) as tmp:
+            fig.savefig(tmp, dpi=150, format=f.suffix.removeprefix("."))
     return files
 
 
@@ -374,7 +316,8 @@ def write_curve(
     curve: pd.DataFrame, out: Path, seeds: int, yardstick: str = "labels"
 ) -> tuple[list[Path], Any]:
     """Write ``curve.csv`` (every yardstick), ``curve.md`` and the plots (against
-    ``yardstick``) into ``out``; the files and the break-even.
+    ``yardstick``) into ``out``, each atomically (replacing them); the files and the
+    break-even.
 
     Raises
     ------
@@ -385,6 +328,6 @@ def write_curve(
     out.mkdir(parents=True, exist_ok=True)
     summary = curve_summary(curve)
     even = break_even(summary, yardstick=yardstick)
-    curve.to_csv(out / "curve.csv", index=False)
-    (out / "curve.md").write_text(curve_markdown(summary, even, seeds, yardstick))
+    atomic_write_text(out / "curve.csv", curve.to_csv(index=False), force=True)
+    atomic_write_text(out / "curve.md", curve_markdown(summary, even, seeds, yardstick), force=True)
     return [out / "curve.csv", out / "curve.md", *plot_curve(summary, out, yardstick)], even

@@ -15,7 +15,7 @@ import math
 import re
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
@@ -24,8 +24,17 @@ import torch
 
 from dadyn.data.dataset import TransferDataset
 from dadyn.data.windows import WindowSet
+from dadyn.errors import ExportError
 from dadyn.experiment.config import ExperimentConfig
 from dadyn.experiment.context import Domain, RowContext
+from dadyn.experiment.row_graph import (
+    RowGraph,
+    Weights,
+    label_scaler,
+    load_weights,
+    network_graph,
+    probe_graph,
+)
 from dadyn.models.adapter import ResidualAdapter
 from dadyn.models.baseline import Regressor
 from dadyn.models.ensemble import DeepVlEncoder, EnsembleRegressor
@@ -101,6 +110,8 @@ class RowSpec(ABC):
     trains_on: tuple[Domain, ...]
     predicts: ClassVar[tuple[str, ...]] = ("vx", "vy", "wz")
     learns: ClassVar[bool] = True
+    has_graph: ClassVar[bool] = False
+    """Whether :meth:`graph` gives the row's on-board form (what ``dadyn export`` writes)."""
 
     def __post_init__(self) -> None:
         known = all(d in DOMAINS for d in self.trains_on)
@@ -117,6 +128,12 @@ class RowSpec(ABC):
     @abstractmethod
     def fit(self, ctx: RowContext) -> FittedRow:
         """Train the row's predictor from the run's shared state."""
+
+    def graph(self, ctx: RowContext, weights: Weights, stats: Mapping[str, float]) -> RowGraph:
+        """The fitted row as one module from standardised target windows to SI velocity,
+        rebuilt from the run's saved ``weights`` and the row's diagnostics ``stats``
+        (``results.json``); a row whose :attr:`has_graph` is true must give it."""
+        raise ExportError(f"row {self.name!r} ({type(self).__name__}) has no on-board graph form")
 
     def missing(self, ctx: RowContext) -> str | None:
         """Why the row cannot be fitted under the run's label budget (None: it can): one of
@@ -148,9 +165,7 @@ def build_regressor(
         return Regressor(encoder)
     names = data.source.feature_names
     cols = [j for j, f in enumerate(names) if GAIN_FEATURES.fullmatch(f)]
-    shift = [
-        dom.scaling.offset[cols] / dom.scaling.scale[cols] for dom in (data.source, data.target)
-    ]
+    shift = [dom.scaling.offset[cols] / dom.scaling.scale[cols] for dom in data.domains]
     return EnsembleRegressor(
         encoder,
         gain_columns=torch.tensor(cols, dtype=torch.long),
@@ -220,6 +235,14 @@ def _network_row(
     )
 
 
+def _set_weights(
+    ctx: RowContext, trains_on: tuple[Domain, ...], weights: tuple[float, ...]
+) -> list[float]:
+    """One loss weight per training set of :meth:`RowContext.windows`: each role's weight
+    for each of its robots (every source robot weighs as the source)."""
+    return [w for d, w in zip(trains_on, weights, strict=True) for _ in ctx.robots(d)]
+
+
 def _trained(
     ctx: RowContext,
     trains_on: tuple[Domain, ...],
@@ -237,6 +260,9 @@ def _trained(
         torch.manual_seed(seed)
         model = _regressor(ctx)
         sets = ctx.windows(trains_on, "train")
+        tune = (
+            None if weights is None else FineTune(set_weights=_set_weights(ctx, trains_on, weights))
+        )
         history, scaler = train_regressor(
             model,
             sets,
@@ -245,11 +271,30 @@ def _trained(
             reporter=ctx.reporter,
             stage=stage,
             label_scales=[ctx.divisor(ws) for ws in sets],
-            tune=None if weights is None else FineTune(set_weights=list(weights)),
+            tune=tune,
             checkpoint=ctx.checkpoint(checkpoint or stage),
         )
         ctx.cache[key] = (model, history, scaler)
     return ctx.cache[key]  # type: ignore[return-value]
+
+
+def _regressor_graph(
+    ctx: RowContext,
+    row: str,
+    weights: Weights,
+    stats: Mapping[str, float],
+    scaled_on: tuple[Domain, ...],
+    adapter_hidden: int | None = None,
+) -> RowGraph:
+    """A network row's graph form: the baseline the config builds (in a residual adapter of
+    ``adapter_hidden`` units, for an adapter row) with the row's saved weights, and the label
+    scaler fitted on ``scaled_on``'s windows, as its training fitted it."""
+    net: Regressor | EnsembleRegressor | ResidualAdapter = _regressor(ctx)
+    if adapter_hidden is not None:
+        net = ResidualAdapter(net, ctx.data.n_features, hidden=adapter_hidden)
+    load_weights(net, weights, row, row)
+    scaler = label_scaler(ctx, scaled_on)
+    return network_graph(net, scaler, ctx, stats, gives_variance=net.gives_variance)
 
 
 @dataclass(frozen=True)
@@ -258,8 +303,9 @@ class SupervisedRow(RowSpec):
     the labels of ``trains_on``'s training windows (standardised), under torch seed
     ``config.seed + seed_offset`` (so a row's numbers do not depend on the other rows).
 
-    ``weights`` (one per ``trains_on`` robot) weighs each robot's windows in the loss, e.g.
-    ``(1.0, 10.0)`` counts each target window as ten source windows.
+    ``weights`` (one per ``trains_on`` role; every source robot takes the source's) weighs
+    each robot's windows in the loss, e.g. ``(1.0, 10.0)`` counts each target window as ten
+    source windows.
     """
 
     seed_offset: int = 1
@@ -280,6 +326,11 @@ class SupervisedRow(RowSpec):
             ctx, self.trains_on, self.seed_offset, self.weights, self.name
         )
         return _network_row(model, scaler, history, ctx)
+
+    has_graph: ClassVar[bool] = True
+
+    def graph(self, ctx: RowContext, weights: Weights, stats: Mapping[str, float]) -> RowGraph:
+        return _regressor_graph(ctx, self.name, weights, stats, self.trains_on)
 
 
 @dataclass(frozen=True)
@@ -343,6 +394,11 @@ class FineTuneRow(RowSpec):
         )
         best = int(np.argmin(history.losses["val_mse"])) + 1
         return _network_row(model, scaler, history, ctx, {"epoch": float(best)})
+
+    has_graph: ClassVar[bool] = True
+
+    def graph(self, ctx: RowContext, weights: Weights, stats: Mapping[str, float]) -> RowGraph:
+        return _regressor_graph(ctx, self.name, weights, stats, self.pretrain_on)
 
 
 @dataclass(frozen=True)
@@ -408,6 +464,11 @@ class AdapterRow(RowSpec):
         best = int(np.argmin(history.losses["val_mse"])) + 1
         return _network_row(model, scaler, history, ctx, {"epoch": float(best)})
 
+    has_graph: ClassVar[bool] = True
+
+    def graph(self, ctx: RowContext, weights: Weights, stats: Mapping[str, float]) -> RowGraph:
+        return _regressor_graph(ctx, self.name, weights, stats, self.pretrain_on, self.hidden)
+
 
 def _stack(parts: list[tuple[np.ndarray, np.ndarray]], k: int) -> np.ndarray:
     return np.concatenate([part[k] for part in parts])
@@ -433,6 +494,11 @@ class ProbeRow(RowSpec):
             predict=lambda ws: probe.predict(encode(encoder, ws)),
             stats={k: float(v) for k, v in probe.stats.items()},
         )
+
+    has_graph: ClassVar[bool] = True
+
+    def graph(self, ctx: RowContext, weights: Weights, stats: Mapping[str, float]) -> RowGraph:
+        return probe_graph(self.name, self.trains_on, ctx, weights)
 
 
 PAPER_ROWS: tuple[RowSpec, ...] = (

@@ -15,7 +15,7 @@ import pandas as pd
 import torch
 
 from dadyn.checkpoint import Checkpointer
-from dadyn.data.dataset import TransferDataset, build_dataset
+from dadyn.data.dataset import RobotRecordings, TransferDataset, build_dataset
 from dadyn.data.windows import WindowSet
 from dadyn.errors import DadynError
 from dadyn.evaluate import (
@@ -34,6 +34,7 @@ from dadyn.experiment.selection_inputs import selection_inputs
 from dadyn.experiment.yaw_rate import anchored
 from dadyn.progress import NullReporter, Reporter
 from dadyn.registry import registry
+from dadyn.robot import Robot
 from dadyn.train import History, encode
 
 
@@ -61,11 +62,12 @@ class Results:
     for the rows that report any."""
     dataset_summary: dict[str, Any] = field(default_factory=dict)
     embeddings: dict[str, np.ndarray] = field(default_factory=dict)
-    """Test windows of both robots, flattened (``inputs_source``, ``inputs_target``), their
-    latents (``latents_source``, ``latents_target``, when the run trained the autoencoder),
-    labels (``labels_*``), and the time stamps, labels and (where recorded) true velocity of
-    the target predictions (``time/<recording>``, ``labels/<recording>``, ``true/<recording>``),
-    for plots made without retraining."""
+    """Test windows of the sources (pooled, when several) and of the target, flattened
+    (``inputs_source``, ``inputs_target``), their latents (``latents_source``,
+    ``latents_target``, when the run trained the autoencoder), labels (``labels_*``), and the
+    time stamps, labels and (where recorded) true velocity of the target predictions
+    (``time/<recording>``, ``labels/<recording>``, ``true/<recording>``), for plots made
+    without retraining."""
     selection_inputs: dict[str, np.ndarray] = field(default_factory=dict)
     """What label-free model selection reads (:func:`~dadyn.experiment.selection_inputs.
     selection_inputs`): each row's predictions on source validation and target training
@@ -90,11 +92,26 @@ class Results:
 
 def _summary(data: TransferDataset) -> dict[str, Any]:
     out: dict[str, Any] = {"features": data.source.feature_names}
-    for dom in (data.source, data.target):
+    for dom in data.domains:
         out[dom.robot] = {
             split: {"recordings": ws.recording_ids, "windows": len(ws)}
             for split, ws in dom.splits.items()
         }
+    return out
+
+
+def _subsample(sets: list[WindowSet], n: int, gen: torch.Generator) -> list[WindowSet]:
+    """At most ``n`` windows of ``sets`` together, drawn from ``gen`` over all of them, each
+    set keeping its chosen windows in order."""
+    total = sum(len(ws) for ws in sets)
+    if total <= n:
+        return sets
+    chosen = torch.randperm(total, generator=gen)[:n].sort().values
+    out, first = [], 0
+    for ws in sets:
+        mine = chosen[(chosen >= first) & (chosen < first + len(ws))] - first
+        out.append(ws.subset(mine))
+        first += len(ws)
     return out
 
 
@@ -103,14 +120,12 @@ def _embeddings(
 ) -> dict[str, np.ndarray]:
     out: dict[str, np.ndarray] = {}
     gen = torch.Generator().manual_seed(seed)
-    for key, dom in (("source", data.source), ("target", data.target)):
-        ws = dom.splits["test"]
-        if len(ws) > max_windows:
-            ws = ws.subset(torch.randperm(len(ws), generator=gen)[:max_windows].sort().values)
-        out[f"inputs_{key}"] = ws.x().flatten(1).numpy()
+    for key, doms in (("source", data.sources), ("target", (data.target,))):
+        sets = _subsample([dom.splits["test"] for dom in doms], max_windows, gen)
+        out[f"inputs_{key}"] = np.concatenate([ws.x().flatten(1).numpy() for ws in sets])
         if encoder is not None:
-            out[f"latents_{key}"] = encode(encoder, ws)
-        out[f"labels_{key}"] = ws.y().numpy()
+            out[f"latents_{key}"] = np.concatenate([encode(encoder, ws) for ws in sets])
+        out[f"labels_{key}"] = np.concatenate([ws.y().numpy() for ws in sets])
     for rid, ws in data.target.splits["test"].labelled().by_recording().items():
         out[f"time/{rid}"] = ws.t().numpy()
         out[f"labels/{rid}"] = ws.y().numpy()
@@ -119,40 +134,72 @@ def _embeddings(
     return out
 
 
+def robot_names(
+    config: ExperimentConfig,
+    sources: Sequence[Robot] | None = None,
+    target: Robot | None = None,
+) -> tuple[list[str], str]:
+    """The display names of ``config``'s source robots and of its target
+    (:func:`~dadyn.folder_robot.robot_label`; ``sources`` and ``target`` are the robots
+    already resolved, if any). Where two would be alike, the config's names stand in; with
+    several sources, a name still given twice gets a ``-2``, ``-3``, ... suffix."""
+    from dadyn.folder_robot import resolve_robot, robot_label
+
+    comps = [*config.sources, config.target]
+    robots = [
+        *(sources or [resolve_robot(c.name, c.params) for c in config.sources]),
+        target or resolve_robot(config.target.name, config.target.params),
+    ]
+    names = [robot_label(c.name, r) for c, r in zip(comps, robots, strict=True)]
+    if len(set(names)) < len(names):
+        names = [c.name for c in comps]
+    if len(comps) > 2:
+        names = [
+            name if names[:k].count(name) == 0 else f"{name}-{names[:k].count(name) + 1}"
+            for k, name in enumerate(names)
+        ]
+    return names[:-1], names[-1]
+
+
 def load_dataset(config: ExperimentConfig) -> TransferDataset:
-    """Both robots' recordings (simulated or read), split, scaled and windowed.
+    """The robots' recordings (simulated or read), split, scaled and windowed: the target's
+    and each source's (``source``, then ``extra_sources``).
 
     A robot is a plugin name or a data-folder robot's path (:mod:`dadyn.folder_robot`), which
-    is named by its descriptor. Robots whose fin or frequency columns differ are refused with
-    the columns to map, and where.
+    is named by its descriptor (:func:`robot_names`). Robots whose fin or frequency columns
+    differ from the target's are refused with the columns to map, and where.
     """
-    from dadyn.folder_robot import check_feature_sets, resolve_robot, robot_label
+    from dadyn.folder_robot import check_feature_sets, resolve_robot
     from dadyn.robot import recordings_as
 
-    src = resolve_robot(config.source.name, config.source.params)
+    srcs = [resolve_robot(c.name, c.params) for c in config.sources]
     tgt = resolve_robot(config.target.name, config.target.params)
-    src_name = robot_label(config.source.name, src)
-    tgt_name = robot_label(config.target.name, tgt)
-    if src_name == tgt_name:
-        src_name, tgt_name = config.source.name, config.target.name
-    src_recs, tgt_recs = recordings_as(src, "source"), recordings_as(tgt, "target")
-    check_feature_sets(
-        src_recs,
-        tgt_recs,
-        source_name=src_name,
-        target_name=tgt_name,
-        source_robot=src,
-        target_robot=tgt,
-    )
+    src_names, tgt_name = robot_names(config, srcs, tgt)
+    src_recs = [recordings_as(src, "source") for src in srcs]
+    tgt_recs = recordings_as(tgt, "target")
+    for src, name, recs in zip(srcs, src_names, src_recs, strict=True):
+        check_feature_sets(
+            recs,
+            tgt_recs,
+            source_name=name,
+            target_name=tgt_name,
+            source_robot=src,
+            target_robot=tgt,
+        )
     scaler = registry("scalers").create(config.scaler.name, config.scaler.params)
+    extras = [
+        RobotRecordings(name, recs, src.descriptor())
+        for src, name, recs in zip(srcs[1:], src_names[1:], src_recs[1:], strict=True)
+    ]
     return build_dataset(
-        src_recs,
+        src_recs[0],
         tgt_recs,
         window=config.window,
         scaler=scaler,
-        source_name=src_name,
+        source_name=src_names[0],
         target_name=tgt_name,
-        descriptors=(src.descriptor(), tgt.descriptor()),
+        descriptors=(srcs[0].descriptor(), tgt.descriptor()),
+        extra_sources=extras,
     )
 
 
@@ -164,12 +211,16 @@ def label_scales(data: TransferDataset) -> dict[Domain, np.ndarray]:
 
 
 def scaling_summary(config: ExperimentConfig, data: TransferDataset) -> dict[str, Any]:
-    """The scaler and both robots' fitted scalings, as written to ``results.json``."""
-    return {
+    """The scaler and the robots' fitted scalings, as written to ``results.json``: the
+    source's, the target's and (with several sources) each further source's, in order."""
+    out = {
         "scaler": config.scaler.model_dump(mode="json"),
         "source": data.source.scaling.to_dict(),
         "target": data.target.scaling.to_dict(),
     }
+    if data.extra_sources:
+        out["extra_sources"] = [dom.scaling.to_dict() for dom in data.extra_sources]
+    return out
 
 
 MIN_TRAIN_WINDOWS = 16
@@ -191,7 +242,7 @@ def check_windows(config: ExperimentConfig, data: TransferDataset) -> None:
         Fewer than :data:`MIN_TRAIN_WINDOWS` training windows of a robot, naming the keys.
     """
     batch = config.train.batch_size
-    for domain in (data.source, data.target):
+    for domain in data.domains:
         n = len(domain.splits["train"])
         what = (
             f"window.stride={config.window.stride} with window.length={config.window.length} "

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-from dadyn.errors import DadynError
+from dadyn.errors import DadynError, ExportError
 
-
-class ExportError(DadynError):
-    """A row, model part or plugin that cannot be exported (which part, and why)."""
+__all__ = ["ExportError", "InputMismatchError", "NotAnExportError"]
 
 
 class NotAnExportError(DadynError):

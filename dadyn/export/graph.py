@@ -16,6 +16,29 @@ import torch
 from torch import nn
 
 from dadyn.data.schema import SENSOR_COLUMNS, fin_columns, fin_indices
+from dadyn.models.si_heads import (
+    STD_COLUMNS,
+    VELOCITY_COLUMNS,
+    AffineHead,
+    GaussianHead,
+    label_head,
+    probe_head,
+    regressor_head,
+)
+
+__all__ = [
+    "STD_COLUMNS",
+    "VELOCITY_COLUMNS",
+    "AffineHead",
+    "GaussianHead",
+    "GyroYawRate",
+    "RawFeatures",
+    "RawWindowModel",
+    "input_columns",
+    "label_head",
+    "probe_head",
+    "regressor_head",
+]
 
 _TRIG = re.compile(r"(sin|cos)\((.+)\)")
 
@@ -66,93 +89,18 @@ class RawFeatures(nn.Module):
         return ((pool[..., self.gather] - self.mean) / self.scale).float()
 
 
-class AffineHead(nn.Module):
-    """``y = z W^T + b`` in float64: a linear probe folded into one layer, or a regressor's
-    last layer with its label de-standardisation, times the target's label scale."""
-
-    def __init__(self, weight: np.ndarray, bias: np.ndarray) -> None:
-        super().__init__()
-        self.register_buffer("weight", torch.from_numpy(np.asarray(weight, np.float64)))
-        self.register_buffer("bias", torch.from_numpy(np.asarray(bias, np.float64)))
-
-    def forward(self, z: torch.Tensor) -> torch.Tensor:
-        return (z.double() @ self.weight.T + self.bias).float()
-
-
 class RawWindowModel(nn.Module):
-    """(B, T, C) raw canonical samples (float64) → (B, 3) ``vx, vy, wz`` (float32, SI)."""
+    """(B, T, C) raw canonical samples (float64) → the row's outputs (float32, SI): the
+    features, then the row's graph form (:class:`~dadyn.experiment.RowGraph`: standardised
+    windows to ``vx, vy, wz`` and, for a row with a variance, their stds)."""
 
-    def __init__(self, features: RawFeatures, encoder: nn.Module, head: nn.Module) -> None:
+    def __init__(self, features: RawFeatures, model: nn.Module) -> None:
         super().__init__()
         self.features = features
-        self.encoder = encoder
-        self.head = head
+        self.model = model
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.head(self.encoder(self.features(x)))
-
-
-def probe_head(
-    mean: np.ndarray, scale: np.ndarray, coef: np.ndarray, intercept: np.ndarray, out: np.ndarray
-) -> AffineHead:
-    """A standardise-then-ridge probe as one affine map, times the label scale ``out``.
-
-    ``((z − mean) / scale) C^T + c`` is ``z (C / scale)^T + (c − C · mean / scale)``.
-    """
-    coef = np.asarray(coef, np.float64)
-    w = coef / np.asarray(scale, np.float64)
-    b = np.asarray(intercept, np.float64) - w @ np.asarray(mean, np.float64)
-    out = np.asarray(out, np.float64)
-    return AffineHead(w * out[:, None], b * out)
-
-
-def regressor_head(
-    linear: nn.Linear, mean: np.ndarray, std: np.ndarray, out: np.ndarray
-) -> AffineHead:
-    """A baseline's last layer followed by ``y · std + mean`` (its label scaler), times ``out``."""
-    w = linear.weight.detach().double().numpy()
-    b = linear.bias.detach().double().numpy()
-    s = np.asarray(std, np.float64) * np.asarray(out, np.float64)
-    return AffineHead(w * s[:, None], b * s + np.asarray(mean, np.float64) * out)
-
-
-STD_COLUMNS: tuple[str, ...] = ("std_vx", "std_vy", "std_wz")
-"""The predictive standard deviations a variance-giving row's export outputs after the
-velocity, in the same units."""
-
-
-class GaussianWindowModel(nn.Module):
-    """(B, T, C) raw samples (float64) → (B, 6): ``vx, vy, wz`` and ``std_vx, std_vy, std_wz``
-    (float32, SI) of an ensemble baseline (:class:`~dadyn.models.ensemble.EnsembleRegressor`).
-
-    The ensemble's standardised mean and variance are mapped back as the run maps them: the
-    mean by ``y · std + mean`` times the label scale ``out``, the std by ``√var · std · out``
-    times the run's calibration ``factor`` (ones without calibration).
-    """
-
-    def __init__(
-        self,
-        features: RawFeatures,
-        regressor: nn.Module,
-        mean: np.ndarray,
-        std: np.ndarray,
-        out: np.ndarray,
-        factor: np.ndarray,
-    ) -> None:
-        super().__init__()
-        self.features = features
-        self.regressor = regressor
-        out = np.asarray(out, np.float64)
-        scale = np.asarray(std, np.float64) * out
-        self.register_buffer("mean_scale", torch.from_numpy(scale))
-        self.register_buffer("mean_shift", torch.from_numpy(np.asarray(mean, np.float64) * out))
-        self.register_buffer("std_scale", torch.from_numpy(scale * np.asarray(factor, np.float64)))
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        mean, var = self.regressor.mean_and_variance(self.features(x))
-        v = mean.double() * self.mean_scale + self.mean_shift
-        s = var.double().sqrt() * self.std_scale
-        return torch.cat([v, s], dim=1).float()
+        return self.model(self.features(x))
 
 
 class GyroYawRate(nn.Module):

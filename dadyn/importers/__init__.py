@@ -15,8 +15,9 @@ The names below are imported on first use, so that importing one submodule (e.g.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from dadyn.lazy import lazy_exports
 
 if TYPE_CHECKING:
     from dadyn.importers.errors import ImporterError, Issue, MappingError, SourceError
@@ -59,15 +60,4 @@ __all__ = [
     "report_path",
 ]
 
-
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module 'dadyn.importers' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_EXPORTS})
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -44,7 +44,7 @@ class ResidualAdapter(nn.Module):
     @property
     def gives_variance(self) -> bool:
         """Whether the base gives a predictive variance (then the adapter passes it on)."""
-        return bool(getattr(self.base, "gives_variance", False))
+        return bool(self.base.gives_variance)
 
     def adapted_parameters(self) -> list[nn.Parameter]:
         """What training may change: the input affine map and the residual MLP."""
@@ -62,6 +62,11 @@ class ResidualAdapter(nn.Module):
         x = self._inputs(x)
         y = self.base(x)
         return y + self.residual(torch.cat([x[:, -1], y], dim=1))
+
+    def mean_and_variance(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The adapted prediction and the base's variance at the adapted inputs, in one pass
+        over the inputs' affine map."""
+        return self.forward(x), self.variance(x)
 
     def variance(self, x: torch.Tensor) -> torch.Tensor:
         """The base's predictive variance at the adapted inputs (standardised units)."""

@@ -43,7 +43,8 @@ class Autoencoder(nn.Module):
     encoder
         Any registered :class:`Encoder`.
     n_domains
-        Number of robots; sample i is decoded by decoder ``domain[i]``.
+        Number of robots; sample i is decoded by decoder ``domain[i]`` (source 0, target 1,
+        any further source robots 2, 3, ...: the domains of the run's dataset).
     window, n_features, action_dim
         Input window shape and action size.
     hidden

@@ -15,6 +15,9 @@ class Regressor(nn.Module):
     supervised baseline: Conv1d, max-pooling, ReLU, one linear layer.
     """
 
+    gives_variance = False
+    """Whether the network also predicts a variance (the ensemble does; this one does not)."""
+
     def __init__(self, encoder: Encoder, *, n_outputs: int = 3) -> None:
         super().__init__()
         self.encoder = encoder

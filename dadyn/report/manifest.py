@@ -67,6 +67,8 @@ def plugins_used(config: dict[str, Any]) -> dict[str, dict[str, str | None]]:
         for key, kind in COMPONENT_GROUPS.items()
         if isinstance(config.get(key), dict)
     }
+    for i, comp in enumerate(config.get("extra_sources", [])):
+        out[f"extra_sources.{i}"] = _plugin("robots", str(comp["name"]))
     for name in str(config.get("rows", "")).split(","):
         if name.strip():
             out[f"rows:{name.strip()}"] = _plugin("rows", name.strip())

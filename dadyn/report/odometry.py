@@ -26,8 +26,8 @@ from dadyn.atomic import atomic_write_text
 from dadyn.export.dead_reckoning import Track
 from dadyn.odometry import NEES_BAND, OdometryConfig
 from dadyn.report.tracks import GYRO_ONLY, TRUE_VELOCITY, RecordingTracks
+from dadyn.run_folder import RunFolder
 
-DEAD_RECKONING_FILE = "dead_reckoning.json"
 FUSED = " (fused)"
 """The suffix of a fused track's name in the table and the figures."""
 
@@ -98,7 +98,7 @@ def write_dead_reckoning(
     """``out/dead_reckoning.json``, written atomically."""
     content = dead_reckoning_summary(tracks, free, config)
     return atomic_write_text(
-        out / DEAD_RECKONING_FILE, json.dumps(content, indent=2) + "\n", force=True
+        RunFolder(out).dead_reckoning, json.dumps(content, indent=2) + "\n", force=True
     )
 
 

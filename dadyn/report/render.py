@@ -55,8 +55,8 @@ from dadyn.report.tracks import (
     odometry_config,
     run_tracks,
 )
+from dadyn.run_folder import RunFolder
 
-PLOTS_DIR = "plots"
 DEFAULT_SMOOTH_S = 2.0
 
 _RC = {"svg.hashsalt": "dadyn"}
@@ -78,8 +78,11 @@ def _file_stem(text: str) -> str:
 
 
 def _names(run: SavedRun) -> tuple[str, str]:
+    """The source robots (joined by " + " when several) and the target, by config name."""
     cfg = run.config
-    return cfg.get("source", {}).get("name", "source"), cfg.get("target", {}).get("name", "target")
+    sources = [cfg.get("source", {}).get("name", "source")]
+    sources += [str(c.get("name")) for c in cfg.get("extra_sources", [])]
+    return " + ".join(sources), cfg.get("target", {}).get("name", "target")
 
 
 def _render(fig: Figure, name: str, title: str, caption: str) -> RenderedPlot:
@@ -452,8 +455,8 @@ def report_markdown(
     for p in plots:
         parts += [
             f"### {p.title}\n",
-            f"![{p.title}]({PLOTS_DIR}/{p.name}.png)\n",
-            f"{p.caption} ([SVG]({PLOTS_DIR}/{p.name}.svg))\n",
+            f"![{p.title}]({RunFolder.PLOTS}/{p.name}.png)\n",
+            f"{p.caption} ([SVG]({RunFolder.PLOTS}/{p.name}.svg))\n",
         ]
     parts += [
         "## Config\n",
@@ -526,14 +529,15 @@ def render_run(
     out = run.path if out is None else out
     tracks = run_tracks(run)
     plots = render_plots(run, smooth_s=smooth_s, tracks=tracks)
-    plot_dir = out / PLOTS_DIR
+    folder = RunFolder(out)
+    plot_dir = folder.plots_dir
     plot_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     for p in plots:
         written.append(atomic_write_bytes(plot_dir / f"{p.name}.png", p.png, force=True))
         written.append(atomic_write_bytes(plot_dir / f"{p.name}.svg", p.svg, force=True))
-    md = atomic_write_text(out / "report.md", report_markdown(run, plots, tracks), force=True)
-    page = atomic_write_text(out / "report.html", report_html(run, plots, tracks), force=True)
+    md = atomic_write_text(folder.report_md, report_markdown(run, plots, tracks), force=True)
+    page = atomic_write_text(folder.report_html, report_html(run, plots, tracks), force=True)
     if any(rec.fused for rec in tracks):
         config = odometry_config(run)
         md_page = [md, page, write_dead_reckoning(out, tracks, label_free_rows(run), config)]

@@ -1,11 +1,12 @@
 """Write a run's results into its folder, atomically, refusing to overwrite unless forced.
 
-The plots and reports derived from them (``plots/``, ``report.md``, ``report.html``) are then
-rendered from the written files (:mod:`dadyn.report.render`); they are always replaced.
-:data:`COMPLETE_FILE` is written last of all: a folder without it is an interrupted run's,
+The folder's file names are :class:`~dadyn.run_folder.RunFolder`'s. The plots and reports
+derived from them (``plots/``, ``report.md``, ``report.html``) are then rendered from the
+written files (:mod:`dadyn.report.render`); they are always replaced. The completion marker
+(``complete.json``) is written last of all: a folder without it is an interrupted run's,
 which a rerun rewrites without ``--force`` (or continues from its checkpoints with
 ``--resume``); a complete one is only replaced with ``--force``. The training checkpoints
-(:data:`~dadyn.checkpoint.CHECKPOINT_DIR`) are removed just before the marker: a complete run
+(``checkpoints/``) are removed just before the marker: a complete run
 has nothing left to resume. The marker holds the SHA-256 of every file but the rendered ones
 (:func:`dadyn.integrity.marker_problem` checks them), and ``manifest.json`` that of each result
 file written before it.
@@ -21,36 +22,17 @@ import numpy as np
 import torch
 
 from dadyn.atomic import atomic_write_bytes, atomic_write_text, exists_error
-from dadyn.checkpoint import CHECKPOINT_DIR, remove_checkpoints
+from dadyn.checkpoint import remove_checkpoints
 from dadyn.evaluate import yardsticks_of
 from dadyn.experiment import Results
-from dadyn.integrity import COMPLETE_FILE, sha256_file, write_marker
+from dadyn.integrity import sha256_file, write_marker
 from dadyn.report.manifest import manifest
-from dadyn.report.render import PLOTS_DIR, render_report
-from dadyn.report.saved import STD_PREFIX, TRACKS_FILE
+from dadyn.report.render import render_report
+from dadyn.report.saved import STD_PREFIX
 from dadyn.report.tables import YARDSTICK_NAMES, markdown_table
+from dadyn.run_folder import RunFolder
 
-RESULT_FILES = (
-    "results.json",
-    "results.csv",
-    "results_per_recording.csv",
-    "results.md",
-    "weights.pt",
-    "predictions.npz",
-    "embeddings.npz",
-    "manifest.json",
-)
-
-RENDERED: tuple[str, ...] = (PLOTS_DIR, "report.md", "report.html", "dead_reckoning.json")
-"""What :func:`~dadyn.report.render.render_report` draws from the other files (and ``dadyn
-report`` draws again): listed in :data:`COMPLETE_FILE`, not hashed."""
-
-__all__ = ["COMPLETE_FILE", "RENDERED", "RESULT_FILES", "is_complete", "write_run"]
-
-
-def is_complete(out: Path) -> bool:
-    """Whether ``out`` holds a finished run: its completion marker is there."""
-    return (out / COMPLETE_FILE).is_file()
+__all__ = ["write_run"]
 
 
 def _write_tracks(results: Results, path: Path) -> None:
@@ -79,7 +61,7 @@ def _yardstick_markdown(results: Results) -> str:
     return "".join(parts)
 
 
-def _write_arrays(results: Results, out: Path) -> None:
+def _write_arrays(results: Results, folder: RunFolder) -> None:
     """``predictions.npz`` (each row's estimates and, where it has them, stds, per recording)
     and ``embeddings.npz``."""
     buf = io.BytesIO()
@@ -96,20 +78,20 @@ def _write_arrays(results: Results, out: Path) -> None:
             for rid, arr in recs.items()
         },
     )
-    atomic_write_bytes(out / "predictions.npz", buf.getvalue(), force=True)
+    atomic_write_bytes(folder.predictions, buf.getvalue(), force=True)
     buf = io.BytesIO()
     np.savez_compressed(buf, **results.embeddings)
-    atomic_write_bytes(out / "embeddings.npz", buf.getvalue(), force=True)
+    atomic_write_bytes(folder.embeddings, buf.getvalue(), force=True)
 
 
-def _start_writing(out: Path, force: bool) -> None:
-    """Create ``out`` and remove its completion marker; refuse a complete run without
+def _start_writing(folder: RunFolder, force: bool) -> None:
+    """Create the folder and remove its completion marker; refuse a complete run without
     ``force``."""
-    out.mkdir(parents=True, exist_ok=True)
-    if is_complete(out) and not force:
-        taken = [out / f for f in RESULT_FILES if (out / f).exists()]
-        raise exists_error(*(taken or [out / COMPLETE_FILE]))
-    (out / COMPLETE_FILE).unlink(missing_ok=True)
+    folder.path.mkdir(parents=True, exist_ok=True)
+    if folder.is_complete() and not force:
+        taken = [folder.path / f for f in folder.RESULT_FILES if (folder.path / f).exists()]
+        raise exists_error(*(taken or [folder.complete_marker]))
+    folder.complete_marker.unlink(missing_ok=True)
 
 
 def write_run(
@@ -121,21 +103,22 @@ def write_run(
     render: bool = True,
 ) -> Path:
     """Write table, per-recording metrics, predictions, weights, the target test recordings'
-    tracks (:data:`~dadyn.report.saved.TRACKS_FILE`, always; empty without poses) and manifest
+    tracks (``tracks.npz``, always; empty without poses) and manifest
     into ``out``.
 
     Then render the plots and reports from the written files (:func:`render_report`; with
     ``render=False`` not, as for a comparison's cells, whose report ``dadyn report CELL``
     renders on demand), remove the training checkpoints, and last write the completion marker
-    :data:`COMPLETE_FILE`. A folder without the marker (an interrupted run's) is rewritten; a
-    complete one only with ``force``.
+    (:meth:`~dadyn.run_folder.RunFolder.is_complete`). A folder without the marker (an
+    interrupted run's) is rewritten; a complete one only with ``force``.
 
     Raises
     ------
     FileExistsError
         ``out`` holds a complete run and ``force`` is false.
     """
-    _start_writing(out, force)
+    folder = RunFolder(out)
+    _start_writing(folder, force)
     cfg = results.config.model_dump(mode="json")
     payload = {
         "models": results.table.to_dict(orient="records"),
@@ -148,33 +131,34 @@ def write_run(
         "rows": results.row_specs,
         "wall_time_s": wall_time,
     }
-    atomic_write_text(out / "results.json", json.dumps(payload, indent=2) + "\n", force=True)
-    atomic_write_text(out / "results.csv", results.table.to_csv(index=False), force=True)
+    atomic_write_text(folder.results_json, json.dumps(payload, indent=2) + "\n", force=True)
+    atomic_write_text(folder.results_csv, results.table.to_csv(index=False), force=True)
     atomic_write_text(
-        out / "results_per_recording.csv", results.per_recording.to_csv(index=False), force=True
+        folder.per_recording_csv, results.per_recording.to_csv(index=False), force=True
     )
+    sources = " + ".join(c["name"] for c in [cfg["source"], *cfg.get("extra_sources", [])])
     title = (
-        f"# {cfg['source']['name']} → {cfg['target']['name']}, aligner {cfg['aligner']['name']}"
+        f"# {sources} → {cfg['target']['name']}, aligner {cfg['aligner']['name']}"
         f", encoder {cfg['encoder']['name']}, seed {cfg['seed']}\n\n"
         "RMSE and MAE on the target's test recordings, averaged over recordings "
         "(m/s for vx, vy; rad/s for wz).\n\n"
     )
-    atomic_write_text(out / "results.md", title + _yardstick_markdown(results), force=True)
+    atomic_write_text(folder.results_md, title + _yardstick_markdown(results), force=True)
     buf = io.BytesIO()
     torch.save(results.weights, buf)
-    atomic_write_bytes(out / "weights.pt", buf.getvalue(), force=True)
-    _write_arrays(results, out)
-    _write_tracks(results, out / TRACKS_FILE)
-    written = sorted({*RESULT_FILES, TRACKS_FILE} - {"manifest.json"})
+    atomic_write_bytes(folder.weights, buf.getvalue(), force=True)
+    _write_arrays(results, folder)
+    _write_tracks(results, folder.tracks)
+    written = sorted({*folder.RESULT_FILES, folder.TRACKS} - {folder.MANIFEST})
     hashes = {f: sha256_file(out / f) for f in written}
     man = manifest(
         cfg,
         seed=results.config.seed,
         extra={"wall_time_s": wall_time, "sha256": hashes, "estimators": results.sizes},
     )
-    atomic_write_text(out / "manifest.json", json.dumps(man, indent=2) + "\n", force=True)
+    atomic_write_text(folder.manifest, json.dumps(man, indent=2) + "\n", force=True)
     if render:
         render_report(out)
-    remove_checkpoints(out / CHECKPOINT_DIR)
-    write_marker(out, unhashed=RENDERED)
+    remove_checkpoints(folder.checkpoints)
+    write_marker(out, unhashed=folder.RENDERED)
     return out

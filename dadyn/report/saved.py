@@ -15,17 +15,9 @@ import numpy as np
 import pandas as pd
 
 from dadyn.evaluate import METRIC_COLUMNS, present_metric_columns
+from dadyn.run_folder import RunFolder
 
-REQUIRED_FILES: tuple[str, ...] = (
-    "results.json",
-    "results.csv",
-    "predictions.npz",
-    "embeddings.npz",
-    "manifest.json",
-)
-"""The files of a run folder that a report is rendered from (``weights.pt`` is not needed)."""
-
-TRACKS_FILE = "tracks.npz"
+TRACKS_FILE = RunFolder.TRACKS
 """Per target test recording with camera poses, what dead reckoning needs: ``<column>/<recording>``
 for the columns :data:`TRACK_COLUMNS` (and the simulator's ``true_vx``, ``true_vy``,
 ``true_wz`` where recorded), one value a sample. Optional: older run folders lack it and their
@@ -225,7 +217,7 @@ def check_run_folder(path: Path) -> None:
     """
     if not path.is_dir():
         raise RunFolderError(f"{path}: no such run folder")
-    missing = [f for f in REQUIRED_FILES if not (path / f).is_file()]
+    missing = RunFolder(path).missing(RunFolder.REQUIRED_FILES)
     if missing:
         raise RunFolderError(f"{path} is an incomplete run folder: {_names(missing)}")
 
@@ -237,13 +229,13 @@ def _check_lengths(
         for rid, arr in recs.items():
             if arr.ndim != 2 or arr.shape[1] != 3:
                 raise RunFolderError(
-                    f"{path / 'predictions.npz'} cannot be read: {model}/{rid} has shape "
+                    f"{RunFolder(path).predictions} cannot be read: {model}/{rid} has shape "
                     f"{arr.shape}, expected (N, 3)"
                 )
             for key in (f"time/{rid}", f"labels/{rid}"):
                 if key in embeddings and len(embeddings[key]) != len(arr):
                     raise RunFolderError(
-                        f"{path / 'embeddings.npz'} cannot be read: {key} has "
+                        f"{RunFolder(path).embeddings} cannot be read: {key} has "
                         f"{len(embeddings[key])} rows, the predictions of {model} {len(arr)}"
                     )
 
@@ -285,23 +277,22 @@ def load_run(path: Path | str) -> SavedRun:
     """
     path = Path(path)
     check_run_folder(path)
-    results = _read_json(path / "results.json")
-    manifest = _read_json(path / "manifest.json")
-    _check_results(path / "results.json", results)
-    table = _read_csv(path / "results.csv")
-    _check_table(path / "results.csv", table)
+    folder = RunFolder(path)
+    results = _read_json(folder.results_json)
+    manifest = _read_json(folder.manifest)
+    _check_results(folder.results_json, results)
+    table = _read_csv(folder.results_csv)
+    _check_table(folder.results_csv, table)
     predictions: dict[str, dict[str, np.ndarray]] = {}
     stds: dict[str, dict[str, np.ndarray]] = {}
-    for key, arr in _read_npz(path / "predictions.npz").items():
+    for key, arr in _read_npz(folder.predictions).items():
         into = stds if key.startswith(STD_PREFIX) else predictions
         model, _, rid = key.removeprefix(STD_PREFIX).partition("/")
         into.setdefault(model, {})[rid] = arr
-    embeddings = _read_npz(path / "embeddings.npz")
+    embeddings = _read_npz(folder.embeddings)
     lacking = [k for k in EMBEDDING_KEYS if k not in embeddings]
     if lacking:
-        raise RunFolderError(
-            f"{path / 'embeddings.npz'} cannot be read: it has no {', '.join(lacking)}"
-        )
+        raise RunFolderError(f"{folder.embeddings} cannot be read: it has no {', '.join(lacking)}")
     _check_lengths(path, predictions, embeddings)
     histories = {
         str(m): {str(k): [float(x) for x in v] for k, v in terms.items()}
@@ -318,6 +309,6 @@ def load_run(path: Path | str) -> SavedRun:
         embeddings=embeddings,
         manifest=manifest,
         results=results,
-        tracks=_read_tracks(path / TRACKS_FILE),
+        tracks=_read_tracks(folder.tracks),
         stds=stds,
     )

@@ -16,8 +16,9 @@ def check_row_set(cls: type, config: PluginConfig | None = None) -> None:
 
     Built by ``from_config(config)``, ``specs()`` must return a non-empty tuple of
     :class:`~dadyn.experiment.rows.RowSpec` with distinct names, each a frozen dataclass
-    whose ``predicts`` names components of (vx, vy, wz) and whose ``learns`` is a bool; the
-    same specs on a second call.
+    whose ``predicts`` names components of (vx, vy, wz) and whose ``learns`` is a bool, and
+    which implements ``graph()`` where it declares ``has_graph``; the same specs on a second
+    call.
     """
     import dataclasses
 
@@ -41,6 +42,10 @@ def check_row_set(cls: type, config: PluginConfig | None = None) -> None:
             )
         if not isinstance(spec.learns, bool):
             raise _fail(cls, f"row {spec.name!r}: learns must be a bool, got {spec.learns!r}")
+        if spec.has_graph and type(spec).graph is RowSpec.graph:
+            raise _fail(
+                cls, f"row {spec.name!r}: has_graph is true but it does not implement graph()"
+            )
     names = [s.name for s in specs]
     if len(set(names)) != len(names):
         raise _fail(cls, f"specs() names a row twice: {names}")

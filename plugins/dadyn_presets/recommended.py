@@ -1,11 +1,17 @@
-"""``recommended``: the settings that measured best on the built-in robots (``docs/method.md``,
-3 seeds, against the truth).
+"""``recommended``: the settings that measured best on the built-in robots against the truth
+(``docs/method.md``, "The recommended preset", 3 seeds, each setting beside the paper's):
 
 - ``similarity`` features and labels, standardised per robot: the label-free source-only row's
   vx error against the truth falls from 0.058 (z-scored) to 0.026 m/s.
-- ``head.wz_from = gyro``: with camera-derived labels no learned yaw rate comes near the
-  robot's own gyro (learned rows 0.31–0.33 rad/s from the true rate, the gyro 0.032), so
-  every row passes the last sample's ``gyro_z`` through.
+- ``labels = fused`` on both built-in robots: the camera's track fused with the gyro and the
+  accelerometer (``dadyn.data.fused_labels``) instead of the camera alone, whose smoothed yaw
+  rate lags the robot's by 0.33 rad/s. A robot given by ``--source``/``--target`` starts from
+  its own defaults (a data-folder robot keeps the labels it was imported with: ``dadyn import
+  --labels fused``).
+- ``last_sample`` on the baselines' and the autoencoder's encoder, and ``head.wz_from =
+  gyro-residual``: the window's last state beside the pooled features, and a yaw rate that is
+  the last ``gyro_z`` plus a learned residual (target-only wz 0.020 rad/s against the truth, the
+  raw gyro 0.032).
 - the rows that need no learning (``gyro``, ``mean``, ``ridge``) beside the paper's, so that
   every table shows what the learned rows add.
 """
@@ -22,13 +28,17 @@ class RecommendedPreset(Preset):
 
     name = "recommended"
     summary = (
-        "similarity scaling standardised per robot, the gyro's yaw rate, the rows that need "
-        "no learning beside the paper's"
+        "similarity scaling standardised per robot, fused labels, the window's last sample, "
+        "a gyro-anchored yaw rate, the rows that need no learning beside the paper's"
     )
 
     def settings(self) -> dict[str, Any]:
         return {
+            "source": {"params": {"labels": "fused"}},
+            "target": {"params": {"labels": "fused"}},
             "scaler": {"name": "similarity", "params": {"standardise": "per-robot"}},
-            "head": {"wz_from": "gyro"},
+            "encoder": {"params": {"last_sample": True}},
+            "baseline_encoder": {"params": {"last_sample": True}},
+            "head": {"wz_from": "gyro-residual"},
             "rows": "paper,baselines",
         }

@@ -1,6 +1,7 @@
-"""The command line starts without the numerical stack: ``import dadyn.cli``, ``dadyn --help``
-and ``dadyn import --help`` import none of the heavy modules (asserted on the modules a fresh
-interpreter imports, not on a time)."""
+"""The command line starts without the numerical stack: ``import dadyn.cli``, ``dadyn --help``,
+``dadyn import --help`` and the help of the commands that read the experiment config's field
+descriptions (``run``, ``compare``, ``curve``) import none of the heavy modules (asserted on
+the modules a fresh interpreter imports, not on a time)."""
 
 from __future__ import annotations
 
@@ -47,8 +48,19 @@ def _imported(*args: str) -> set[str]:
         ("-m", "dadyn", "--help"),
         ("-m", "dadyn", "import", "--help"),
         ("-m", "dadyn", "import", "csv", "--help"),
+        ("-m", "dadyn", "run", "--help"),
+        ("-m", "dadyn", "compare", "--help"),
+        ("-m", "dadyn", "curve", "--help"),
     ],
-    ids=["import dadyn.cli", "dadyn --help", "dadyn import --help", "dadyn import csv --help"],
+    ids=[
+        "import dadyn.cli",
+        "dadyn --help",
+        "dadyn import --help",
+        "dadyn import csv --help",
+        "dadyn run --help",
+        "dadyn compare --help",
+        "dadyn curve --help",
+    ],
 )
 def test_the_command_line_starts_without_the_numerical_stack(args: tuple[str, ...]) -> None:
     modules = _imported(*args)

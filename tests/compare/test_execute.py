@@ -14,9 +14,9 @@ from scipy import stats
 
 from dadyn.cli import app
 from dadyn.compare import CompareError, CompareGrid, is_finished, plan, run_compare
-from dadyn.compare.selection import SELECTION_COLUMNS, SELECTION_FILE, TRUTH
+from dadyn.compare.selection import SELECTION_COLUMNS, TRUTH
 from dadyn.experiment import ZERO_SHOT, ExperimentConfig
-from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES
+from dadyn.run_folder import RunFolder
 from dadyn.selection import RANK_COLUMNS, SCORES
 from tests.compare.toy import KEYS, compare_args, runner
 
@@ -46,7 +46,7 @@ def test_cells_and_outputs(compared) -> None:
     assert (out / "compare.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert b"<svg" in (out / "compare.svg").read_bytes()[:500]
     assert "cells: 4 run, 0 rerun (config changed or incomplete), 0 skipped" in stdout
-    assert all((out / "cells" / key / SELECTION_FILE).is_file() for key in KEYS)
+    assert all(RunFolder(out / "cells" / key).selection_inputs.is_file() for key in KEYS)
 
 
 @pytest.mark.slow
@@ -175,8 +175,8 @@ def test_a_cell_without_the_completion_marker_is_rerun(compared, data_dirs) -> N
     out, _ = compared
     cell = plan(_cli_grid(data_dirs))[0]
     folder = out / "cells" / cell.key
-    (folder / COMPLETE_FILE).unlink()
-    assert all((folder / f).is_file() for f in RESULT_FILES)
+    RunFolder(folder).complete_marker.unlink()
+    assert RunFolder(folder).missing(RunFolder.RESULT_FILES) == []
     assert not is_finished(out, cell)
     res = runner.invoke(app, compare_args(data_dirs, out), env={"COLUMNS": "200"})
     assert res.exit_code == 0, res.output

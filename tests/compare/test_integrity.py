@@ -12,10 +12,10 @@ from typing import Any
 import pandas as pd
 import pytest
 
-import dadyn.compare.execute as execute
+import dadyn.execution.grid as execute
 from dadyn.cli import app
 from dadyn.integrity import COMPLETE_FILE, marker_problem, write_marker
-from dadyn.report.run_folder import RENDERED
+from dadyn.run_folder import RunFolder
 from tests.compare.toy import compare_args, runner
 
 pytestmark = pytest.mark.slow
@@ -74,7 +74,7 @@ def test_a_cell_of_another_config_is_rerun_without_a_warning(
     manifest = json.loads((folder / "manifest.json").read_text())
     manifest["config"]["train"]["lr"] = 0.5
     (folder / "manifest.json").write_text(json.dumps(manifest))
-    write_marker(folder, unhashed=RENDERED)
+    write_marker(folder, unhashed=RunFolder.RENDERED)
     res = _compare(data_dirs, out)
     assert res.exit_code == 0, res.output
     assert res.stderr == ""
@@ -150,7 +150,7 @@ def test_a_cell_made_with_another_plugin_version_is_rerun_with_a_line(
     installed = manifest["plugins"]["aligner"]["version"]
     manifest["plugins"]["aligner"]["version"] = "0.0.1"
     (folder / "manifest.json").write_text(json.dumps(manifest))
-    write_marker(folder, unhashed=RENDERED)
+    write_marker(folder, unhashed=RunFolder.RENDERED)
     res = _compare(data_dirs, out)
     assert res.exit_code == 0, res.output
     assert res.stderr.strip().splitlines() == [

@@ -3,6 +3,7 @@ presets) refused in a line or two before any run."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -41,6 +42,16 @@ def test_plan_ablations_and_plugin_params(data_dirs) -> None:
     assert by["mmd-gru-seed1"].encoder.params["hidden"] == 32
     assert {c.variant for c in cells[:8]} == {FULL}
     assert cell_dir(Path("out"), cells[8]) == Path("out/cells/mmd-cnn-no_dyn-seed0")
+
+
+def test_the_base_configs_encoder_params_reach_the_cells_of_that_encoder(data_dirs) -> None:
+    grid = toy_grid(data_dirs, aligners=("mmd",), encoders=("cnn", "gru"), seeds=1)
+    base = {**grid.base, "encoder": {"name": "cnn", "params": {"last_sample": True}}}
+    grid = dataclasses.replace(grid, base=base, encoder_params={"cnn": {"dense": False}})
+    by = {c.key: c.config for c in plan(grid)}
+    assert by["mmd-cnn-seed0"].encoder.params["last_sample"] is True
+    assert by["mmd-cnn-seed0"].encoder.params["dense"] is False
+    assert by["mmd-gru-seed0"].encoder.params["last_sample"] is False
 
 
 @pytest.mark.parametrize(

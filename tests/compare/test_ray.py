@@ -16,7 +16,7 @@ import pytest
 import ray
 
 from dadyn.cli import app
-from dadyn.compare.execute import TRACEBACK_FILE
+from dadyn.run_folder import RunFolder
 from dadyn.testing import check_executor, executor_job
 from dadyn_executors.ray import RayConfig, RayExecutor
 from tests.compare.toy import compare_args, runner
@@ -119,8 +119,8 @@ def test_a_cell_that_raises_is_recorded_failed_and_the_others_finish(
     assert len(lines) == 1 and lines[0].startswith(
         "error: cell none-cnn-seed1 failed: FileExistsError: "
     ), res.stderr
-    assert f"(traceback in {broken / TRACEBACK_FILE})" in lines[0]
-    trace = (broken / TRACEBACK_FILE).read_text()
+    assert f"(traceback in {RunFolder(broken).traceback})" in lines[0]
+    trace = RunFolder(broken).traceback.read_text()
     assert trace.startswith("Traceback (most recent call last):") and "FileExistsError" in trace
     payload = json.loads((out / "compare.json").read_text())
     assert {c["key"]: c["status"] for c in payload["cells"]} == {

@@ -4,7 +4,8 @@ runs, in order, page by page, at tiny scale (``tests/docs/tiny``), in a scratch 
 A page's blocks share one scratch folder (what one block writes, the next reads) with the
 checkout's ``docs/``, ``benchmarks/``, ``experiments/`` and ``Makefile`` and the running
 virtual environment (as ``.venv``) linked in, and every page
-shares one simulated-data cache. A block fails the page on a non-zero exit it does not
+shares one simulated-data cache (also across ``pytest -n`` workers, which take pages, not
+blocks). A block fails the page on a non-zero exit it does not
 declare (``<!-- docs: exit N -->``); a block that cannot run here says why
 (``<!-- docs: skip: REASON -->``). ``python -m pytest tests/docs -m docs -rA`` prints the
 tally of blocks run and skipped.
@@ -73,7 +74,14 @@ def test_directives_are_parsed() -> None:
 
 @pytest.fixture(scope="session")
 def docs_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("docs-cache")
+    """The simulated-data cache of every page; under ``pytest -n`` one for all workers (in the
+    folder above theirs), as concurrent builds of one dataset are safe (the first rename wins)."""
+    base = tmp_path_factory.getbasetemp()
+    if "PYTEST_XDIST_WORKER" in os.environ:
+        base = base.parent
+    cache = base / "docs-cache"
+    cache.mkdir(exist_ok=True)
+    return cache
 
 
 def _scratch(tmp_path: Path) -> Path:

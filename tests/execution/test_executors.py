@@ -4,6 +4,7 @@ the refusals of an executor that cannot be used, each before any cell runs."""
 from __future__ import annotations
 
 import importlib.util
+import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -14,6 +15,7 @@ from dadyn.cli import app
 from dadyn.execution import Executor, ExecutorError, Job, OnDone, Tally, create_executor
 from dadyn.registry import UnknownPluginError
 from dadyn.testing import check_executor
+from dadyn.testing.executors import EXECUTOR_FAILING_JOB, executor_job
 from dadyn_executors.local import LocalExecutor
 from dadyn_executors.ray import RayConfig, RayExecutor
 from tests.compare.toy import compare_args, runner
@@ -27,6 +29,21 @@ def test_local_executor_conforms_in_this_process() -> None:
 @pytest.mark.slow
 def test_local_executor_conforms_in_a_process_pool() -> None:
     check_executor(LocalExecutor, workers=2)
+
+
+def test_the_process_pool_gives_each_jobs_outcome_from_a_one_thread_worker() -> None:
+    """One round of three jobs on two spawned workers (the check above runs two rounds with a
+    slow job): each result or exception reaches ``on_done`` here under its own index."""
+    outcomes: dict[int, Any] = {}
+    jobs = [(3, 0.0), (EXECUTOR_FAILING_JOB, 0.0), (4, 0.0)]
+    with LocalExecutor(LocalExecutor.Config(), workers=2) as executor:
+        executor.run(executor_job, jobs, outcomes.__setitem__)
+    assert sorted(outcomes) == [0, 1, 2]
+    assert isinstance(outcomes[1], ValueError)
+    assert str(outcomes[1]) == f"job {EXECUTOR_FAILING_JOB} fails on purpose"
+    (nine, first, threads), (sixteen, last, more) = outcomes[0], outcomes[2]
+    assert (nine, sixteen) == (9, 16)
+    assert os.getpid() not in {first, last} and threads == more == 1
 
 
 class _SwallowsErrors(LocalExecutor):

@@ -29,14 +29,15 @@ def data_dirs(tmp_path_factory, toy_recordings) -> tuple[Path, Path]:  # noqa: F
 
 @pytest.fixture(scope="session")
 def run_dir(tmp_path_factory, data_dirs) -> Path:
-    """A one-epoch run of the paper's rows on the toy robots, written by ``write_run``."""
+    """A one-epoch run of the paper's rows on the toy robots, written by ``write_run``
+    without its plots and reports (an export reads the results, weights and manifest)."""
     config = ExperimentConfig(
         source=Component(name="ucat", params={"data_dir": str(data_dirs[0])}),
         target=Component(name="microcat", params={"data_dir": str(data_dirs[1])}),
         train=FAST,
     )
     out = tmp_path_factory.mktemp("run") / "run"
-    write_run(run_experiment(config), out)
+    write_run(run_experiment(config), out, render=False)
     return out
 
 

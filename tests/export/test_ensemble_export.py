@@ -31,7 +31,9 @@ def ensemble_run(tmp_path_factory, data_dirs) -> Path:
         calibration="split",
     )
     out = tmp_path_factory.mktemp("ensemble") / "run"
-    write_run(run_experiment(config, rows=[r for r in PAPER_ROWS if r.name == ROW]), out)
+    write_run(
+        run_experiment(config, rows=[r for r in PAPER_ROWS if r.name == ROW]), out, render=False
+    )
     return out
 
 

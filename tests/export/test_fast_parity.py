@@ -25,7 +25,7 @@ def _one_row_run(out: Path, data_dirs, wz_from: str = "model") -> Path:
         head=HeadConfig(wz_from=wz_from),
     )
     rows = [SupervisedRow(SOURCE_ONLY, ("source",), seed_offset=3)]
-    write_run(run_experiment(config, rows=rows), out)
+    write_run(run_experiment(config, rows=rows), out, render=False)
     return out
 
 

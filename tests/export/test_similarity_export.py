@@ -37,7 +37,7 @@ def similarity_run(tmp_path_factory, data_dirs):
         ProbeRow(AE_SOURCE_HEAD, ("source",)),
     ]
     out = tmp_path_factory.mktemp("similarity") / "run"
-    write_run(run_experiment(config, rows=rows), out)
+    write_run(run_experiment(config, rows=rows), out, render=False)
     return out
 
 

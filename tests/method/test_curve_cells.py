@@ -12,9 +12,10 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-import dadyn.experiment.curve as curve_module
+import dadyn.execution.grid as grid
 from dadyn.cli import app
-from dadyn.integrity import COMPLETE_FILE, write_marker
+from dadyn.integrity import write_marker
+from dadyn.run_folder import RunFolder
 from tests.method.toy import toy_cli_args
 
 pytestmark = pytest.mark.slow
@@ -88,15 +89,15 @@ def _vanishing(monkeypatch: pytest.MonkeyPatch, out: Path, times: int) -> list[i
     """Delete the finished cell :data:`VICTIM`'s folder after each of the first ``times``
     batches of cells the executor runs."""
     calls: list[int] = []
-    execute = curve_module._execute
+    run_cells = grid._run_cells
 
     def run_then_delete(todo: Any, *args: Any) -> None:
-        execute(todo, *args)
+        run_cells(todo, *args)
         calls.append(len(todo))
         if len(calls) <= times:
             shutil.rmtree(out / "cells" / VICTIM)
 
-    monkeypatch.setattr(curve_module, "_execute", run_then_delete)
+    monkeypatch.setattr(grid, "_run_cells", run_then_delete)
     return calls
 
 
@@ -104,7 +105,7 @@ def test_a_cell_deleted_while_the_curve_runs_is_rerun_once(
     curved, data_dirs, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     out = _copy(curved, tmp_path)
-    (out / "cells" / "min0-seed1" / COMPLETE_FILE).unlink()
+    RunFolder(out / "cells" / "min0-seed1").complete_marker.unlink()
     calls = _vanishing(monkeypatch, out, times=1)
     res = _curve(data_dirs, out)
     assert res.exit_code == 0, res.output
@@ -120,7 +121,7 @@ def test_a_cell_that_keeps_vanishing_is_named_failed(
     curved, data_dirs, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     out = _copy(curved, tmp_path)
-    (out / "cells" / "min0-seed1" / COMPLETE_FILE).unlink()
+    RunFolder(out / "cells" / "min0-seed1").complete_marker.unlink()
     _vanishing(monkeypatch, out, times=2)
     (out / "curve.csv").unlink()
     res = _curve(data_dirs, out)

@@ -39,9 +39,9 @@ from dadyn.experiment import (
     Results,
     run_experiment,
 )
+from dadyn.integrity import COMPLETE_FILE
 from dadyn.models.baseline import Regressor
 from dadyn.registry import registry
-from dadyn.report.run_folder import COMPLETE_FILE
 from dadyn.train import EarlyStopping, FineTune, TrainConfig, train_regressor
 from tests.method.toy import toy_cli_args
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -113,9 +114,24 @@ class ListRows(RowSet):
         return [ZeroRow("zero", ("source",))]  # type: ignore[return-value]
 
 
+@dataclass(frozen=True)
+class ClaimsAGraphRow(ZeroRow):
+    """Says export can rebuild it, but gives no graph form."""
+
+    has_graph: ClassVar[bool] = True
+
+
+class ClaimingRows(RowSet):
+    name = "claiming"
+
+    def specs(self) -> tuple[RowSpec, ...]:
+        return (ClaimsAGraphRow("claims", ("source",)),)
+
+
 @pytest.mark.parametrize(
     ("cls", "message"),
     [
+        (ClaimingRows, "has_graph is true but it does not implement graph"),
         (TwiceRows, "names a row twice"),
         (EmptyRows, "non-empty tuple of RowSpec"),
         (ListRows, "non-empty tuple of RowSpec"),

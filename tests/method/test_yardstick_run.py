@@ -110,6 +110,7 @@ def test_an_unknown_yardstick_is_refused(data_dirs, tmp_path: Path) -> None:
     assert "unknown yardstick 'camera': score against one of labels, clean, truth" in res.stderr
 
 
+@pytest.mark.slow
 def test_truth_on_some_test_recordings_is_scored_on_those_and_said(
     tmp_path: Path, toy_recordings
 ) -> None:

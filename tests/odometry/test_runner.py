@@ -102,6 +102,7 @@ def _noisy_run(config: OdometryConfig, seed: int) -> tuple[np.ndarray, np.ndarra
     return position_nees(fuse_table(table, vel, config, log="mc"), truth, 0.0), truth
 
 
+@pytest.mark.slow
 def test_nees_lies_in_the_band_on_the_filters_own_noise_model() -> None:
     config = OdometryConfig(initial_velocity_std=0.03)
     nees = np.concatenate([_noisy_run(config, seed)[0][50:] for seed in range(40)])

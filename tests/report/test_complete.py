@@ -14,7 +14,8 @@ import dadyn.report.run_folder
 from dadyn.cli import app
 from dadyn.data.dataset import TransferDataset
 from dadyn.experiment import Results
-from dadyn.report.run_folder import COMPLETE_FILE, RESULT_FILES, is_complete, write_run
+from dadyn.report.run_folder import write_run
+from dadyn.run_folder import RunFolder
 
 pytestmark = pytest.mark.slow
 """Every test here writes a run trained by the session fixtures (or the CLI around it)."""
@@ -23,14 +24,14 @@ runner = CliRunner()
 
 
 def test_the_marker_lists_every_file_and_is_written_last(written_run: Path) -> None:
-    marker = written_run / COMPLETE_FILE
+    marker = RunFolder(written_run).complete_marker
     files = sorted(
         str(p.relative_to(written_run))
         for p in written_run.rglob("*")
         if p.is_file() and p != marker
     )
     assert json.loads(marker.read_text())["files"] == files
-    assert {*RESULT_FILES, "report.md", "report.html"} <= set(files)
+    assert {*RunFolder.RESULT_FILES, "report.md", "report.html"} <= set(files)
     newest = max((written_run / f).stat().st_mtime_ns for f in files)
     assert marker.stat().st_mtime_ns >= newest
 
@@ -39,15 +40,15 @@ def test_an_unfinished_folder_is_rewritten_a_complete_one_refused(
     toy_results: Results, tmp_path: Path
 ) -> None:
     out = write_run(toy_results, tmp_path / "run")
-    (out / COMPLETE_FILE).unlink()
+    RunFolder(out).complete_marker.unlink()
     (out / "results.csv").write_text("half a file")
     write_run(toy_results, out)
-    assert is_complete(out)
+    assert RunFolder(out).is_complete()
     assert (out / "results.csv").read_text() == toy_results.table.to_csv(index=False)
     with pytest.raises(FileExistsError, match="pass --force to overwrite"):
         write_run(toy_results, out)
     write_run(toy_results, out, force=True)
-    assert is_complete(out)
+    assert RunFolder(out).is_complete()
 
 
 def test_ctrl_c_while_writing_leaves_an_unfinished_folder_a_rerun_rewrites(
@@ -67,16 +68,16 @@ def test_ctrl_c_while_writing_leaves_an_unfinished_folder_a_rerun_rewrites(
     res = runner.invoke(app, args)
     assert res.exit_code == 130
     assert res.stderr == (
-        f"interrupted while writing {out}; the folder is unfinished (no {COMPLETE_FILE}), "
+        f"interrupted while writing {out}; the folder is unfinished (no {RunFolder.COMPLETE}), "
         "and the same command rewrites it without --force\n"
     )
-    assert (out / "results.json").is_file() and not is_complete(out)
+    assert (out / "results.json").is_file() and not RunFolder(out).is_complete()
     monkeypatch.undo()
     monkeypatch.setattr(dadyn.experiment, "load_dataset", lambda *a, **k: toy_data)
     monkeypatch.setattr(dadyn.experiment, "run_experiment", lambda *a, **k: toy_results)
     res = runner.invoke(app, args)
     assert res.exit_code == 0, res.output
-    assert is_complete(out)
+    assert RunFolder(out).is_complete()
     res = runner.invoke(app, args)
     assert res.exit_code == 1
     assert res.stderr == (

@@ -12,7 +12,6 @@ import pytest
 from dadyn.experiment import SOURCE_ONLY
 from dadyn.odometry import OdometryConfig
 from dadyn.report.odometry import (
-    DEAD_RECKONING_FILE,
     FUSED,
     fused_table_rows,
     nees_table,
@@ -106,7 +105,7 @@ def test_dead_reckoning_json(tmp_path: Path) -> None:
     run = _run(1.1)
     tracks = [recording_tracks(run, "r", OdometryConfig(), [SOURCE_ONLY])]
     path = write_dead_reckoning(tmp_path, tracks, [SOURCE_ONLY], OdometryConfig())
-    assert path == tmp_path / DEAD_RECKONING_FILE
+    assert path == tmp_path / "dead_reckoning.json"
     got = json.loads(path.read_text())
     rec = tracks[0]
     entry = got["rows"][SOURCE_ONLY]["recordings"]["r"]

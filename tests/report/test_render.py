@@ -26,8 +26,9 @@ from dadyn.experiment import (
 from dadyn.report.plots import alignment_panels
 from dadyn.report.render import render_report
 from dadyn.report.run_folder import write_run
-from dadyn.report.saved import REQUIRED_FILES, RunFolderError, load_run
+from dadyn.report.saved import RunFolderError, load_run
 from dadyn.report.tables import markdown_table
+from dadyn.run_folder import RunFolder
 from dadyn.train import TrainConfig
 
 pytestmark = pytest.mark.slow
@@ -150,7 +151,7 @@ def test_missing_ground_truth_is_said(run_copy: Path) -> None:
     assert f"holds no labels for this recording (embeddings.npz has no labels/{rid})" in md
 
 
-@pytest.mark.parametrize("missing", REQUIRED_FILES)
+@pytest.mark.parametrize("missing", RunFolder.REQUIRED_FILES)
 def test_incomplete_folder_names_the_missing_file(run_copy: Path, missing: str) -> None:
     (run_copy / missing).unlink()
     with pytest.raises(RunFolderError) as err:

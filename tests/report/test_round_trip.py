@@ -10,8 +10,9 @@ from typer.testing import CliRunner
 
 from dadyn.cli import app
 from dadyn.experiment import ExperimentConfig, run_experiment
-from dadyn.report.run_folder import is_complete, write_run
+from dadyn.report.run_folder import write_run
 from dadyn.report.saved import load_run
+from dadyn.run_folder import RunFolder
 
 runner = CliRunner()
 
@@ -26,7 +27,7 @@ def baseline_run(posed_data, tmp_path_factory):
 
 def test_a_written_run_reads_back_as_it_was(baseline_run) -> None:
     results, out = baseline_run
-    assert is_complete(out)
+    assert RunFolder(out).is_complete()
     saved = load_run(out)
     pd.testing.assert_frame_equal(
         saved.table.reset_index(drop=True), results.table.reset_index(drop=True), check_dtype=False

@@ -93,11 +93,25 @@ MICRO = ROBOTS["microcat"]
 Built = tuple[Path, dict[str, pd.DataFrame], list[dict[str, Any]]]
 
 
+SHORT_SPLITS = sim_plan.SplitMinutes(val=0.1, test=0.1)
+
+
+@pytest.fixture(scope="module")
+def built_once(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The cache folder of :func:`built`, simulated once for the module."""
+    cache = tmp_path_factory.mktemp("built") / "cache"
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(sim_plan, "DEFAULT_SPLITS", SHORT_SPLITS)
+        _load(cache)
+    return cache
+
+
 @pytest.fixture
-def built(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Built:
-    """A cached dataset of a few seconds per recording, its tables by recording id and its
-    manifest's file list."""
-    monkeypatch.setattr(sim_plan, "DEFAULT_SPLITS", sim_plan.SplitMinutes(val=0.1, test=0.1))
+def built(built_once: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Built:
+    """A cached dataset of a few seconds per recording (a copy of :func:`built_once`), its
+    tables by recording id and its manifest's file list."""
+    monkeypatch.setattr(sim_plan, "DEFAULT_SPLITS", SHORT_SPLITS)
+    shutil.copytree(built_once, tmp_path / "cache")
     recs = _load(tmp_path / "cache")
     (folder,) = (tmp_path / "cache").iterdir()
     return folder, {r.recording_id: r.table for r in recs}, _manifest(folder)["files"]

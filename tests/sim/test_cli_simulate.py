@@ -98,7 +98,10 @@ def test_simulate_scaled_copy(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
             "data_dir=x",
             ["error: -o data_dir: dadyn simulate does not take the robot's data_dir; use --out"],
         ),
-        ("=1", ["error: override '=1' is not of the form key=value"]),
+        (
+            "=1",
+            ["error: override '=1' is not of the form key=value; give the key before '=': <key>=1"],
+        ),
     ],
 )
 def test_simulate_bad_override(tmp_path: Path, override: str, lines: list[str]) -> None:

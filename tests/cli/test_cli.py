@@ -152,7 +152,7 @@ def test_robots_show_scaled_copy_follows_the_similarity_powers() -> None:
                 "robot.params.sclae: Extra inputs are not permitted (did you mean 'scale'?)",
             ],
         ),
-        ("scale", ["error: override 'scale' is not of the form key=value"]),
+        ("scale", ["error: override 'scale' is not of the form key=value; give scale=<value>"]),
         (
             "scale=0.13",
             [
@@ -424,7 +424,7 @@ def test_plugins_show_lists_every_allowed_value() -> None:
     )
     assert type_text(Path | None) == "Path | None"
     assert type_text(tuple[float, ...]) == "tuple[float, ...]"
-    res = runner.invoke(app, ["plugins", "show", "similarity"])
+    res = runner.invoke(app, ["plugins", "show", "similarity"], env={"COLUMNS": "300"})
     assert res.exit_code == 0, res.output
     assert "'frequency' | 'speed-over-length'" in res.stdout
     assert "'source' | 'pooled' | 'per-robot'" in res.stdout

@@ -21,8 +21,7 @@ from dadyn.cli.errors import INTERNAL_EXIT
 from dadyn.cli.progress import RichReporter
 from dadyn.data.dataset import TransferDataset
 from dadyn.experiment.rows import SupervisedRow
-from dadyn.report.saved import REQUIRED_FILES
-from tests.method.conftest import toy_data, toy_recordings  # noqa: F401
+from dadyn.run_folder import RunFolder
 
 runner = CliRunner()
 
@@ -38,7 +37,7 @@ def no_training(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 @pytest.fixture
-def toy_run(monkeypatch: pytest.MonkeyPatch, toy_data: TransferDataset) -> pytest.MonkeyPatch:  # noqa: F811
+def toy_run(monkeypatch: pytest.MonkeyPatch, toy_data: TransferDataset) -> pytest.MonkeyPatch:
     """``dadyn run`` loads the toy robots' data instead of simulating."""
     monkeypatch.setattr(dadyn.experiment, "load_dataset", lambda *a, **k: toy_data)
     return monkeypatch
@@ -174,7 +173,7 @@ def test_import_simulate_compare_and_report_refuse_a_locked_folder(
         res = runner.invoke(app, args)
         assert res.exit_code == 1, name
         assert res.stderr == _in_use(out, other_process), name
-    for f in REQUIRED_FILES:
+    for f in RunFolder.REQUIRED_FILES:
         (out / f).write_text("{}")
     res = runner.invoke(app, ["report", str(out)])
     assert res.exit_code == 1
@@ -230,7 +229,7 @@ def test_ctrl_c_before_training_says_so(tmp_path: Path, monkeypatch: pytest.Monk
 
 def test_a_window_config_that_leaves_too_few_windows_is_refused_or_warned(
     tmp_path: Path,
-    toy_recordings,  # noqa: F811
+    toy_recordings,
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     from dadyn.data.dataset import build_dataset
