@@ -4,9 +4,11 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.dadyn-installed
-# pytest-xdist: one worker a core; each group of tests that shares a trained fixture or a
-# module (tests/conftest.py) runs on one worker, the docs tier's pages spread over all.
-XDIST ?= -n auto --dist loadgroup
+# pytest-xdist: one worker a core the process may use, at most 4 (each worker loads torch; a
+# container may see more cores than it is given); each group of tests that shares a trained
+# fixture or a module (tests/conftest.py) runs on one worker, the docs tier's pages spread over all.
+WORKERS ?= $(shell $(PYTHON) -c "import os; print(max(1, min(4, len(os.sched_getaffinity(0)))))")
+XDIST ?= -n $(WORKERS) --dist loadgroup
 
 .PHONY: install run test test-fast test-docs lint format bench
 

@@ -49,7 +49,7 @@ def test_the_executor_starts_and_shuts_down_its_own_ray_instance() -> None:
 @pytest.fixture(scope="module")
 def ray_session() -> Iterator[None]:
     """A local Ray instance the executors join (and leave running) instead of starting one."""
-    ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.ERROR)
+    ray.init(address="local", num_cpus=2, include_dashboard=False, logging_level=logging.ERROR)
     yield
     ray.shutdown()
 

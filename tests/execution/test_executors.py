@@ -241,6 +241,6 @@ def test_a_curve_cell_that_raises_is_named_after_the_others_ran(data_dirs, tmp_p
     line = _one_line_error(_curve(data_dirs, out, "--minutes", "0,0.3"))
     assert line.startswith(
         "error: 1 of 2 curve cells failed (the others are kept; rerun to retry): "
-        "min0-seed0: FileExistsError: "
+        "min0-seed0: NotADirectoryError: "
     ), line
     assert (out / "cells" / "min0.3-seed0" / "results.csv").is_file()
