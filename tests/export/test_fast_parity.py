@@ -38,7 +38,7 @@ def one_row_run(tmp_path_factory, data_dirs) -> Path:
 def test_the_export_predicts_what_the_run_predicted(
     one_row_run, data_dirs, tmp_path, fmt, suffix
 ) -> None:
-    _check_parity(one_row_run, data_dirs, tmp_path / f"m.{suffix}", fmt)
+    check_parity(one_row_run, data_dirs, tmp_path / f"m.{suffix}", fmt)
 
 
 @pytest.mark.parametrize("wz_from", ["gyro-residual", pytest.param("gyro", marks=pytest.mark.slow)])
@@ -46,7 +46,7 @@ def test_a_gyro_anchored_yaw_rate_exports_as_the_run_computed_it(
     data_dirs, tmp_path, wz_from
 ) -> None:
     run_dir = _one_row_run(tmp_path / "run", data_dirs, wz_from)
-    est = _check_parity(run_dir, data_dirs, tmp_path / "m.onnx", "onnx")
+    est = check_parity(run_dir, data_dirs, tmp_path / "m.onnx", "onnx")
     table = read_recording(data_dirs[1] / "test-000.parquet").table
     out = est.estimate(table[est.columns].to_numpy())
     ok = ~np.isnan(out[:, 2])
@@ -57,12 +57,16 @@ def test_a_gyro_anchored_yaw_rate_exports_as_the_run_computed_it(
         assert np.abs(out[ok, 2] - gyro).max() > 1e-4
 
 
-def _check_parity(run_dir: Path, data_dirs, path: Path, fmt: str) -> Estimator:
-    est = Estimator.load(export_row(run_dir, SOURCE_ONLY, fmt, path))
+def check_parity(
+    run_dir: Path, data_dirs, path: Path, fmt: str, row: str = SOURCE_ONLY
+) -> Estimator:
+    """Export ``row`` and check it predicts, at every window the run scored, what the run
+    predicted (1e-5)."""
+    est = Estimator.load(export_row(run_dir, row, fmt, path))
     run = load_run(run_dir)
     for rid in run.recordings:
         table = read_recording(data_dirs[1] / f"{rid}.parquet").table
         out = est.estimate(table[est.columns].to_numpy())
         at = np.searchsorted(table["time"].to_numpy(), run.time(rid))
-        np.testing.assert_allclose(out[at], run.predictions[SOURCE_ONLY][rid], atol=1e-5, rtol=0)
+        np.testing.assert_allclose(out[at], run.predictions[row][rid], atol=1e-5, rtol=0)
     return est

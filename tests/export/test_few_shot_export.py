@@ -6,10 +6,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from dadyn.data.io import read_recording
 from dadyn.errors import ExportError
 from dadyn.experiment import (
     ADAPTED,
@@ -24,10 +22,10 @@ from dadyn.experiment import (
     RidgeRow,
     run_experiment,
 )
-from dadyn.export import Estimator, export_row
+from dadyn.export import export_row
 from dadyn.report.run_folder import write_run
-from dadyn.report.saved import load_run
 from tests.export.conftest import FAST
+from tests.export.test_fast_parity import check_parity
 
 
 @pytest.fixture(scope="module")
@@ -53,13 +51,7 @@ def few_shot_run(tmp_path_factory, data_dirs) -> Path:
 def test_a_pre_trained_row_exports_what_the_run_predicted(
     few_shot_run, data_dirs, tmp_path, row
 ) -> None:
-    est = Estimator.load(export_row(few_shot_run, row, "onnx", tmp_path / "m.onnx"))
-    run = load_run(few_shot_run)
-    for rid in run.recordings:
-        table = read_recording(data_dirs[1] / f"{rid}.parquet").table
-        out = est.estimate(table[est.columns].to_numpy())
-        at = np.searchsorted(table["time"].to_numpy(), run.time(rid))
-        np.testing.assert_allclose(out[at], run.predictions[row][rid], atol=1e-5, rtol=0)
+    check_parity(few_shot_run, data_dirs, tmp_path / "m.onnx", "onnx", row)
 
 
 def test_a_row_without_a_graph_form_is_refused_with_the_rows_that_have_one(
